@@ -1,0 +1,54 @@
+"""Atomic, resumable checkpoints.
+
+A checkpoint is written to a temporary file in the same directory, flushed and
+fsync'ed, then renamed over the old one, so killing the process at any moment
+leaves either the previous checkpoint or the new one, never a torn file. Loading
+uses ``torch.load(weights_only=True)``: a checkpoint holds tensors and plain
+Python values only, so a file from elsewhere cannot run code.
+"""
+
+from __future__ import annotations
+
+import os
+import tempfile
+from pathlib import Path
+from typing import Any
+
+import torch
+
+
+class CheckpointError(RuntimeError):
+    """A checkpoint that is missing, unreadable or not what the caller expects."""
+
+
+def atomic_write(path: str | os.PathLike, write) -> Path:
+    """Calls ``write(file_object)`` on a temp file beside ``path`` then renames it to ``path``."""
+    path = Path(path)
+    path.parent.mkdir(parents=True, exist_ok=True)
+    fd, tmp = tempfile.mkstemp(prefix=f".{path.name}.", suffix=".tmp", dir=path.parent)
+    try:
+        with os.fdopen(fd, "wb") as f:
+            write(f)
+            f.flush()
+            os.fsync(f.fileno())
+        os.replace(tmp, path)
+    except BaseException:
+        Path(tmp).unlink(missing_ok=True)
+        raise
+    return path
+
+
+def save_checkpoint(state: dict[str, Any], path: str | os.PathLike) -> Path:
+    """Atomically saves ``state`` (tensors, state dicts and plain values) to ``path``."""
+    return atomic_write(path, lambda f: torch.save(state, f))
+
+
+def load_checkpoint(path: str | os.PathLike, map_location: str | torch.device = "cpu") -> dict:
+    """Loads a checkpoint written by :func:`save_checkpoint`, without unpickling code."""
+    path = Path(path)
+    if not path.is_file():
+        raise CheckpointError(f"checkpoint {path} does not exist")
+    try:
+        return torch.load(path, map_location=map_location, weights_only=True)
+    except Exception as err:  # torch raises several types for a torn or foreign file
+        raise CheckpointError(f"checkpoint {path} cannot be read: {err}") from err

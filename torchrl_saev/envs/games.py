@@ -1,0 +1,68 @@
+"""Game names: "Pong", "MsPacman", "PongNoFrameskip-v4" and "ALE/Pong-v5" all mean Pong."""
+
+from __future__ import annotations
+
+import difflib
+import functools
+import re
+
+import ale_py
+import gymnasium as gym
+
+gym.register_envs(ale_py)
+
+
+class UnknownGameError(ValueError):
+    """Raised for a game name that no ALE environment answers to."""
+
+
+@functools.cache
+def known_games() -> tuple[str, ...]:
+    """CamelCase names of every ALE game with a ``<Game>NoFrameskip-v4`` id."""
+    suffix = "NoFrameskip-v4"
+    return tuple(
+        sorted(i[: -len(suffix)] for i in gym.registry if i.endswith(suffix) and "/" not in i)
+    )
+
+
+def resolve_game(name: str) -> str:
+    """The canonical CamelCase game name (e.g. ``"MsPacman"``) for ``name``.
+
+    Raises:
+        UnknownGameError: listing the closest valid names.
+    """
+    base = re.sub(r"^ALE/", "", name.strip())
+    base = re.sub(r"(NoFrameskip)?-v\d+$", "", base)
+    base = re.sub(r"_v\d+$", "", base.replace("NoFrameskip", ""))
+    by_key = {g.lower(): g for g in known_games()}
+    key = base.replace("_", "").replace("-", "").lower()
+    if key in by_key:
+        return by_key[key]
+    close = difflib.get_close_matches(base, known_games(), n=5, cutoff=0.4)
+    hint = ", ".join(close) if close else ", ".join(known_games()[:10]) + ", ..."
+    raise UnknownGameError(f"unknown Atari game {name!r}; closest valid names: {hint}")
+
+
+def gym_id(game: str) -> str:
+    """The gymnasium id with no frame skip and no sticky actions, e.g. ``MsPacmanNoFrameskip-v4``."""
+    return f"{resolve_game(game)}NoFrameskip-v4"
+
+
+@functools.cache
+def minimal_action_set(game: str) -> tuple[int, ...]:
+    """ALE action ids of the game's minimal action set, in the order env actions index it."""
+    env = gym.make(gym_id(game))
+    try:
+        return tuple(int(a) for a in env.unwrapped.ale.getMinimalActionSet())
+    finally:
+        env.close()
+
+
+@functools.cache
+def action_meanings(game: str) -> tuple[str, ...]:
+    """Names of the minimal action set (``"NOOP"``, ``"FIRE"``, ``"UPRIGHT"`` ...)."""
+    env = gym.make(gym_id(game))
+    try:
+        return tuple(env.unwrapped.get_action_meanings())
+    finally:
+        env.close()

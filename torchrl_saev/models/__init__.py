@@ -1,0 +1,12 @@
+"""Networks of the paper, as TorchRL modules."""
+
+from torchrl_saev.models.a3c import (
+    LAYER_NAMES,
+    TRUNK_LAYERS,
+    A3CModules,
+    A3CNetwork,
+    A3CTrunk,
+    make_a3c_modules,
+)
+
+__all__ = ["LAYER_NAMES", "TRUNK_LAYERS", "A3CModules", "A3CNetwork", "A3CTrunk", "make_a3c_modules"]
