@@ -53,7 +53,7 @@ def minimal_action_set(game: str) -> tuple[int, ...]:
     """ALE action ids of the game's minimal action set, in the order env actions index it."""
     env = gym.make(gym_id(game))
     try:
-        return tuple(int(a) for a in env.unwrapped.ale.getMinimalActionSet())
+        return tuple(a.value for a in env.unwrapped.ale.getMinimalActionSet())
     finally:
         env.close()
 
