@@ -1,0 +1,69 @@
+# torchrl_saev: the paper's Table 2 values are the defaults.
+# Groups: algo (a3c, a3ctb, a3c_sil, a3ctb_sil), pretrain (none, sl, sl_v, sl_v_ae, ae),
+# transfer (all, no_fc), exp (pong, mspacman, smoke).
+defaults:
+  - algo: a3ctb
+  - pretrain: none
+  - transfer: all
+  - _self_
+
+game: Pong
+seed: 0
+total_steps: 50_000_000     # agent steps (4 frames each), the paper's x-axis
+device: cpu                 # learner device; "cuda" when available
+resume: null                # a run directory to continue from
+run_dir: ${hydra:runtime.output_dir}
+
+env:
+  input_size: 88
+  frame_stack: 4
+  noop_max: 30
+  episodic_life: true
+
+collector:
+  num_actors: 16            # A3C's k actor-learners
+  num_workers: 2            # processes the actors are packed into
+  t_max: 20
+  device: cpu               # where actors run their policy
+
+loss:
+  gamma: 0.99
+  entropy_coeff: 0.01
+  critic_coeff: 0.5
+  reward_shift: 0.0         # the authors' code option: r + c*sign(r) (1.89 or 2.0); 0 = off
+
+optim:
+  lr: 7.0e-4
+  alpha: 0.99               # RMSProp decay
+  eps: 1.0e-5               # Pong uses 1e-4 (exp/pong.yaml)
+  momentum: 0.0
+  max_grad_norm: 0.5
+  anneal_lr: true           # linearly to 0 over total_steps
+
+eval:
+  interval: 1_000_000       # agent steps between testing scores
+  steps: 125_000            # agent steps of play per testing score (sampled actions)
+  at_start: true            # testing score at step 0 (after transfer)
+  num_envs: 4               # games played side by side; eval.steps is their total
+
+logger:
+  backend: csv              # csv | tensorboard
+  dir: ${run_dir}
+  log_interval: 10_000      # agent steps between training log lines
+
+checkpoint:
+  keep_memory: true         # save the SIL memory with each checkpoint
+
+demos:
+  root: null                # default: $TORCHRL_SAEV_DATA or ~/.cache/torchrl_saev/atari_human_demo
+  download: true
+  episodes: null            # null = the paper's ids for the game
+
+hydra:
+  run:
+    dir: runs/${now:%Y-%m-%d}/${now:%H-%M-%S}_${game}_${algo.name}
+  sweep:
+    dir: multirun/${now:%Y-%m-%d}/${now:%H-%M-%S}
+    subdir: ${hydra.job.num}_${game}_${algo.name}_${pretrain.name}_${transfer.name}_s${seed}
+  job:
+    chdir: false

@@ -1,0 +1,14 @@
+# @package _global_
+# The paper's best method on MsPacman: [SL+V+AE] pre-training, all layers transferred,
+# A3CTB+SIL with the demonstrations in D. `pretrain=none algo=a3c` is the baseline.
+defaults:
+  - override /algo: a3ctb_sil
+  - override /pretrain: sl_v_ae
+  - override /transfer: all
+
+game: MsPacman
+algo:
+  sil:
+    load_demos: true
+demos:
+  episodes: [1, 2, 3, 4, 5, 6, 7, 8]

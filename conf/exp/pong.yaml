@@ -1,0 +1,16 @@
+# @package _global_
+# The paper's best method on Pong: [SL+V+AE] pre-training, all layers transferred,
+# A3CTB+SIL with the demonstrations in D. `pretrain=none algo=a3c` is the baseline.
+defaults:
+  - override /algo: a3ctb_sil
+  - override /pretrain: sl_v_ae
+  - override /transfer: all
+
+game: Pong
+optim:
+  eps: 1.0e-4               # Table 2: Pong's RMSProp epsilon
+algo:
+  sil:
+    load_demos: true
+demos:
+  episodes: [1, 2, 3, 4, 5, 6]

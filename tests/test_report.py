@@ -1,0 +1,262 @@
+"""The report: run discovery, labels, seed statistics, table, figure and errors."""
+
+from __future__ import annotations
+
+import argparse
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+from torchrl_saev.report import build_report, main, parse_steps
+from torchrl_saev.reporting import (
+    ReportError,
+    compute_curves,
+    find_runs,
+    format_steps,
+    group_runs,
+    load_run,
+    markdown_table,
+    mean_curve,
+    method_label,
+    normalised_auc,
+    plot_curves,
+    score_at,
+    steps_to_threshold,
+    summarise_runs,
+)
+
+HEADER = "step,score,games,wall_time"
+
+
+def write_run(
+    root: Path,
+    name: str,
+    rows: list[tuple[float, float]],
+    *,
+    game: str = "Pong",
+    seed: int = 0,
+    algo: tuple[str, str] = ("a3ctb_sil", "A3CTB+SIL"),
+    pretrain: tuple[str, str | None] = ("none", None),
+    transfer: str = "all",
+    header: str = HEADER,
+) -> Path:
+    run = root / name
+    run.mkdir(parents=True)
+    label = f"\n  label: '{pretrain[1]}'" if pretrain[1] else ""
+    run.joinpath("config.yaml").write_text(
+        f"game: {game}\nseed: {seed}\ntotal_steps: 100\n"
+        f"algo:\n  name: {algo[0]}\n  label: {algo[1]}\n"
+        f"pretrain:\n  name: {pretrain[0]}{label}\n"
+        f"transfer:\n  name: {transfer}\n"
+    )
+    lines = [header] + [f"{s},{v},2,{i * 1.5}" for i, (s, v) in enumerate(rows)]
+    run.joinpath("scores.csv").write_text("\n".join(lines) + "\n")
+    return run
+
+
+# Two seeds with different step grids; seed 1 runs further (the other one is "in progress").
+SEED0 = [(0, 0.0), (10, 10.0), (20, 30.0)]
+SEED1 = [(0, 4.0), (5, 6.0), (20, 12.0), (30, 20.0)]
+
+
+@pytest.fixture
+def two_seeds(tmp_path: Path) -> Path:
+    sweep = tmp_path / "multirun" / "2024-01-01" / "12-00-00"
+    write_run(sweep, "0_Pong_s0", SEED0, seed=0)
+    write_run(sweep, "1_Pong_s1", SEED1, seed=1)
+    return sweep
+
+
+def test_method_label_follows_the_papers_names() -> None:
+    assert method_label("A3C", "none", None, "all") == "A3C"
+    assert method_label("A3CTB+SIL", "none", "", "no_fc") == "A3CTB+SIL"
+    assert method_label("A3CTB+SIL", "sl", "[SL]", "all") == "[SL]"
+    assert method_label("A3CTB+SIL", "sl_v", "[SL+V]", "no_fc") == "[SL+V] no fc"
+    assert method_label("A3CTB+SIL", "sl_v_ae", "[SL+V+AE]", "no_fc") == "[SL+V+AE] no fc"
+    assert method_label("A3CTB+SIL", "ae", "[AE]", "no_fc") == "[AE]"
+    with pytest.raises(ReportError, match="pretrain.label"):
+        method_label("A3CTB+SIL", "sl", None, "all")
+
+
+def test_load_run_reads_config_and_scores(tmp_path: Path) -> None:
+    path = write_run(
+        tmp_path,
+        "r",
+        SEED1,
+        game="PongNoFrameskip-v4",
+        seed=3,
+        pretrain=("sl", "[SL]"),
+        transfer="no_fc",
+    )
+    run = load_run(path)
+    assert (run.game, run.seed, run.method) == ("Pong", 3, "[SL] no fc")
+    np.testing.assert_array_equal(run.steps, [0, 5, 20, 30])
+    np.testing.assert_array_equal(run.scores, [4.0, 6.0, 12.0, 20.0])
+
+
+def test_find_runs_groups_by_game_and_method(tmp_path: Path) -> None:
+    sweep = tmp_path / "sweep"
+    write_run(sweep, "a/0", SEED0, game="Pong", algo=("a3c", "A3C"))
+    write_run(sweep, "a/1", SEED0, game="Pong", seed=1, algo=("a3c", "A3C"))
+    write_run(sweep, "b", SEED0, game="MsPacman", pretrain=("ae", "[AE]"), transfer="no_fc")
+    write_run(sweep, "c", SEED0, game="Pong", pretrain=("sl_v", "[SL+V]"))
+    write_run(sweep, "d", SEED0, game="Pong")
+    (sweep / "pretrain_cache").mkdir()
+    (sweep / "pretrain_cache" / "config.yaml").write_text("game: Pong\n")  # not a run
+    # a run named twice (inside the sweep and on its own) counts once
+    runs = find_runs([sweep, sweep / "a" / "1"])
+    assert len(runs) == 5
+    groups = group_runs(runs)
+    assert list(groups) == [
+        ("MsPacman", "[AE]"),
+        ("Pong", "A3C"),
+        ("Pong", "A3CTB+SIL"),
+        ("Pong", "[SL+V]"),
+    ]
+    assert [r.seed for r in groups[("Pong", "A3C")]] == [0, 1]
+
+
+def test_mean_curve_interpolates_each_seed_only_over_its_own_data(two_seeds: Path) -> None:
+    curve = mean_curve(find_runs([two_seeds]))
+    np.testing.assert_array_equal(curve.steps, [0, 5, 10, 20, 30])
+    # seed 0 at 5: 5.0 (interpolated); seed 1 at 10: 6 + 6 * 5/15 = 8.0; seed 0 stops at 20
+    np.testing.assert_allclose(curve.mean, [2.0, 5.5, 9.0, 21.0, 20.0])
+    np.testing.assert_allclose(curve.std, [2.0, 0.5, 1.0, 9.0, 0.0])
+    np.testing.assert_array_equal(curve.count, [2, 2, 2, 2, 1])
+    assert (curve.game, curve.method, curve.seeds) == ("Pong", "A3CTB+SIL", 2)
+
+
+def test_auc_threshold_and_score_at_by_hand() -> None:
+    steps, scores = np.array([0, 5, 20, 30]), np.array([4.0, 6.0, 12.0, 20.0])
+    # (4+6)/2*5 + (6+12)/2*15 + (12+20)/2*10 = 25 + 135 + 160 = 320, over a span of 30
+    assert normalised_auc(steps, scores) == pytest.approx(320 / 30)
+    assert normalised_auc(np.array([7]), np.array([3.0])) == 3.0
+    assert steps_to_threshold(steps, scores, 10.0) == 20
+    assert steps_to_threshold(steps, scores, 6.0) == 5
+    assert steps_to_threshold(steps, scores, 20.5) is None
+
+
+def test_summaries_and_table_numbers(two_seeds: Path) -> None:
+    runs = find_runs([two_seeds])
+    by_seed = sorted(runs, key=lambda r: r.seed)
+    assert score_at(by_seed[0], 25) is None
+    assert score_at(by_seed[1], 25) == pytest.approx(16.0)
+    (summary,) = summarise_runs(runs, steps=[10, 25], threshold=10.0)
+    assert summary.at_steps == {10: [10.0, 8.0], 25: [16.0]}
+    assert summary.final == [30.0, 20.0]
+    assert summary.final_steps == [20, 30]
+    np.testing.assert_allclose(summary.auc, [250 / 20, 320 / 30])
+    assert summary.to_threshold == [10, 20]
+
+    table = markdown_table([summary], steps=[10, 25], threshold=10.0)
+    row = next(line for line in table.splitlines() if line.startswith("| A3CTB+SIL"))
+    cells = [c.strip() for c in row.strip("|").split("|")]
+    # AUC mean (12.5 + 10.667)/2 = 11.58, std 0.92; steps to 10: mean 15, std 5
+    assert cells == [
+        "A3CTB+SIL",
+        "2",
+        "9.0 ± 1.0",
+        "16.0 ± 0.0 (1/2)",
+        "25.0 ± 5.0",
+        "20–30",
+        "11.6 ± 0.9",
+        "15 ± 5",
+    ]
+    assert "## Pong" in table and "score @ 25" in table and "steps to score ≥ 10" in table
+
+
+def test_table_says_not_reached(two_seeds: Path) -> None:
+    summaries = summarise_runs(find_runs([two_seeds]), threshold=1000.0)
+    assert markdown_table(summaries, threshold=1000.0).splitlines()[-1].endswith("| not reached |")
+
+
+def test_figure_lines_are_the_computed_means(tmp_path: Path, two_seeds: Path) -> None:
+    write_run(two_seeds, "2_MsPacman_a3c", SEED0, game="MsPacman", algo=("a3c", "A3C"))
+    curves = compute_curves(find_runs([two_seeds]))
+    fig = plot_curves(curves)
+    assert [ax.get_title() for ax in fig.axes] == ["MsPacman", "Pong"]
+    pong = fig.axes[1]
+    assert pong.get_xlabel() == "training steps" and pong.get_ylabel() == "testing score"
+    (line,) = pong.lines
+    np.testing.assert_allclose(line.get_xdata(), [0, 5, 10, 20, 30])
+    np.testing.assert_allclose(line.get_ydata(), [2.0, 5.5, 9.0, 21.0, 20.0])
+    assert line.get_label() == "A3CTB+SIL (n=2)"
+    np.testing.assert_allclose(fig.axes[0].lines[0].get_ydata(), [0.0, 10.0, 30.0])
+
+
+def test_build_report_writes_png_svg_and_table(tmp_path: Path, two_seeds: Path) -> None:
+    write_run(two_seeds, "3_Pong_new", [], seed=2)  # just started: skipped, not an error
+    outputs = build_report([two_seeds], tmp_path / "out", steps=[10], threshold=10.0, svg=True)
+    png, svg = outputs.figures
+    assert png.read_bytes()[:8] == b"\x89PNG\r\n\x1a\n" and png.stat().st_size > 1000
+    assert b"<svg" in svg.read_bytes()[:2000]
+    assert "| A3CTB+SIL | 2 | 9.0 ± 1.0 |" in outputs.table.read_text()
+    assert [p.name for p in outputs.skipped] == ["3_Pong_new"]
+
+
+def test_cli(tmp_path: Path, two_seeds: Path, capsys: pytest.CaptureFixture[str]) -> None:
+    out = tmp_path / "cli"
+    assert main([str(two_seeds), "--out", str(out), "--steps", "10", "--threshold", "5"]) == 0
+    assert capsys.readouterr().out.split() == [str(out / "curves.png"), str(out / "results.md")]
+    assert main([str(tmp_path / "empty_dir_missing")]) == 2
+    assert "not a directory" in capsys.readouterr().err
+
+
+def test_parse_steps() -> None:
+    assert parse_steps("1e6") == 1_000_000
+    assert parse_steps("5M") == 5_000_000
+    assert parse_steps("500k") == 500_000
+    assert parse_steps("2500") == 2500
+    for bad in ("abc", "1.5", "-1"):
+        with pytest.raises(argparse.ArgumentTypeError, match="step count"):
+            parse_steps(bad)
+    assert [format_steps(s) for s in (0, 20, 500_000, 2_500_000, 5e7)] == [
+        "0",
+        "20",
+        "500k",
+        "2.5M",
+        "50M",
+    ]
+
+
+def test_error_for_a_directory_without_runs(tmp_path: Path) -> None:
+    (tmp_path / "nothing").mkdir()
+    with pytest.raises(ReportError, match=r"nothing: no runs found"):
+        find_runs([tmp_path / "nothing"])
+
+
+def test_error_when_no_run_has_scores(tmp_path: Path) -> None:
+    write_run(tmp_path, "r", [])
+    with pytest.raises(ReportError, match="has a testing score yet"):
+        build_report([tmp_path], tmp_path / "out")
+
+
+@pytest.mark.parametrize(
+    ("header", "body", "message"),
+    [
+        ("step,score,games", "0,1,2", r"header must be step,score,games,wall_time"),
+        ("time,score,games,wall_time", "0,1,2,3", r"header must be"),
+        (HEADER, "0,1,2,3\n10,abc,2,3", r"line 3: score='abc' is not a number"),
+        (HEADER, "0,1,2,3\n10,nan,2,3", r"line 3: score='nan' is not finite"),
+        (HEADER, "0,1,2,3\n10,1,2", r"line 3: expected 4 columns, got 3"),
+        (HEADER, "10,1,2,3\n10,2,2,3", r"line 3: step 10 does not increase"),
+    ],
+)
+def test_error_for_a_broken_csv(tmp_path: Path, header: str, body: str, message: str) -> None:
+    run = write_run(tmp_path, "broken_run", [])
+    (run / "scores.csv").write_text(f"{header}\n{body}\n")
+    with pytest.raises(ReportError, match=message) as info:
+        find_runs([tmp_path])
+    assert str(run / "scores.csv") in str(info.value)
+
+
+def test_error_for_an_empty_csv_and_a_config_without_game(tmp_path: Path) -> None:
+    run = write_run(tmp_path, "r", SEED0)
+    (run / "scores.csv").write_text("")
+    with pytest.raises(ReportError, match="found an empty file"):
+        load_run(run)
+    run = write_run(tmp_path, "s", SEED0)
+    (run / "config.yaml").write_text("seed: 0\nalgo:\n  label: A3C\n")
+    with pytest.raises(ReportError, match=r"config.yaml: missing key 'game'"):
+        load_run(run)

@@ -1,0 +1,108 @@
+"""``python -m torchrl_saev.report <sweep or run dirs> [--out DIR] [--steps ...] [--threshold S]``
+
+Finds every run under the given directories, draws testing score against training steps (one
+line per method: mean over seeds, band of one std; one panel per game) into ``curves.png``
+(every method) and ``fig1_baselines.png``, ``fig2_pretrain_all.png``,
+``fig3_pretrain_no_fc.png`` (the paper's figures whose methods are present), ``.svg`` too
+with ``--svg``, and writes ``results.md`` comparing the methods at equal step budgets.
+"""
+
+from __future__ import annotations
+
+import argparse
+import sys
+from collections.abc import Sequence
+from dataclasses import dataclass
+from pathlib import Path
+
+from torchrl_saev.reporting import (
+    ReportError,
+    compute_curves,
+    find_runs,
+    markdown_table,
+    paper_figures,
+    plot_curves,
+    save_figure,
+    summarise_runs,
+)
+
+_SUFFIXES = {"k": 1e3, "m": 1e6, "g": 1e9}
+
+
+@dataclass(frozen=True)
+class ReportOutputs:
+    figures: list[Path]
+    table: Path
+    skipped: list[Path]  # runs with no testing score yet
+
+
+def parse_steps(text: str) -> int:
+    """A step count: ``"1e6"``, ``"5000000"``, ``"5M"`` or ``"500k"``."""
+    scale = _SUFFIXES.get(text[-1:].lower(), 1.0)
+    number = text[:-1] if scale != 1.0 else text
+    try:
+        value = float(number) * scale
+    except ValueError:
+        raise argparse.ArgumentTypeError(
+            f"invalid step count {text!r} (expected e.g. 1e6, 5000000, 5M, 500k)"
+        ) from None
+    if value < 0 or value != int(value):
+        raise argparse.ArgumentTypeError(f"step count must be a whole number >= 0, got {text!r}")
+    return int(value)
+
+
+def build_report(
+    paths: Sequence[str | Path],
+    out: str | Path,
+    steps: Sequence[int] = (),
+    threshold: float | None = None,
+    svg: bool = False,
+) -> ReportOutputs:
+    """Writes the figure(s) and ``results.md`` for the runs under ``paths`` into ``out``."""
+    runs = find_runs(paths)
+    skipped = [r.path for r in runs if not r.has_data]
+    if len(skipped) == len(runs):
+        raise ReportError(
+            f"no run under {', '.join(map(str, paths))} has a testing score yet "
+            f"({len(runs)} run(s) with an empty scores.csv)"
+        )
+    out = Path(out)
+    curves = compute_curves(runs)
+    figures = save_figure(plot_curves(curves), out, "curves", svg=svg)
+    for name, (title, chosen) in paper_figures(curves).items():
+        figures += save_figure(plot_curves(chosen, title=title), out, name, svg=svg)
+    table = out / "results.md"
+    table.write_text(markdown_table(summarise_runs(runs, steps, threshold), steps, threshold))
+    return ReportOutputs(figures=figures, table=table, skipped=skipped)
+
+
+def _parser() -> argparse.ArgumentParser:
+    parser = argparse.ArgumentParser(
+        prog="python -m torchrl_saev.report", description=__doc__.split("\n\n")[1]
+    )
+    parser.add_argument("paths", nargs="+", type=Path, help="sweep or run directories")
+    parser.add_argument("--out", type=Path, default=Path("report"), help="output directory")
+    parser.add_argument(
+        "--steps", nargs="*", type=parse_steps, default=[], help="step budgets, e.g. 1e6 5M"
+    )
+    parser.add_argument("--threshold", type=float, default=None, help="score to reach")
+    parser.add_argument("--svg", action="store_true", help="also write curves.svg")
+    return parser
+
+
+def main(argv: Sequence[str] | None = None) -> int:
+    args = _parser().parse_args(argv)
+    try:
+        outputs = build_report(args.paths, args.out, args.steps, args.threshold, args.svg)
+    except ReportError as err:
+        print(f"report: error: {err}", file=sys.stderr)
+        return 2
+    for path in outputs.skipped:
+        print(f"report: skipped {path}: no testing score yet", file=sys.stderr)
+    for path in [*outputs.figures, outputs.table]:
+        print(path)
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())

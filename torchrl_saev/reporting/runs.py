@@ -1,0 +1,188 @@
+"""Reading run directories written by ``python -m torchrl_saev.train``.
+
+A run directory holds ``config.yaml`` (the resolved config) and ``scores.csv``
+(``step,score,games,wall_time``: the testing score at agent step ``step``). A run still in
+progress has fewer rows; it is read as far as it goes.
+"""
+
+from __future__ import annotations
+
+import csv
+import math
+from collections.abc import Iterable
+from dataclasses import dataclass
+from pathlib import Path
+
+import numpy as np
+from omegaconf import OmegaConf
+
+from torchrl_saev.envs.games import UnknownGameError, resolve_game
+
+SCORES_HEADER = ("step", "score", "games", "wall_time")
+
+# The paper's order of methods (Figures 1-3); methods not listed are sorted after these.
+METHOD_ORDER = (
+    "A3C",
+    "A3CTB",
+    "A3C+SIL",
+    "A3CTB+SIL",
+    "[SL]",
+    "[SL+V]",
+    "[SL+V+AE]",
+    "[SL] no fc",
+    "[SL+V] no fc",
+    "[SL+V+AE] no fc",
+    "[AE]",
+)
+
+
+class ReportError(Exception):
+    """A directory with no runs, or a run whose files cannot be read (names the file)."""
+
+
+@dataclass(frozen=True)
+class Run:
+    """One training run: where it is, what it is, and its testing scores so far."""
+
+    path: Path
+    game: str
+    seed: int
+    method: str
+    steps: np.ndarray  # int64 [N], strictly increasing
+    scores: np.ndarray  # float64 [N]
+
+    @property
+    def has_data(self) -> bool:
+        return self.steps.size > 0
+
+
+def method_label(
+    algo_label: str, pretrain_name: str, pretrain_label: str | None, transfer_name: str
+) -> str:
+    """The paper's name of a method.
+
+    Without pre-training it is the algorithm (``"A3CTB+SIL"``); with pre-training it is the
+    pre-training label, plus ``" no fc"`` when fc2/fc3 are not transferred (``"[SL] no fc"``).
+    ``[AE]`` never trains fc2/fc3, so the paper names it without ``" no fc"``.
+    """
+    if pretrain_name == "none":
+        return algo_label
+    if not pretrain_label:
+        raise ReportError(f"pre-training {pretrain_name!r} has no label (pretrain.label)")
+    if transfer_name == "no_fc" and pretrain_name != "ae":
+        return f"{pretrain_label} no fc"
+    return pretrain_label
+
+
+def method_sort_key(method: str) -> tuple[int, str]:
+    """Sorts methods in the paper's order, unknown ones alphabetically after."""
+    if method in METHOD_ORDER:
+        return (METHOD_ORDER.index(method), "")
+    return (len(METHOD_ORDER), method)
+
+
+def format_steps(step: float) -> str:
+    """``1000000 -> "1M"``, ``2500000 -> "2.5M"``, ``500000 -> "500k"``, ``20 -> "20"``."""
+    for scale, suffix in ((1e9, "G"), (1e6, "M"), (1e3, "k")):
+        if abs(step) >= scale:
+            return f"{step / scale:.3g}{suffix}"
+    return f"{step:.3g}"
+
+
+def _canonical_game(name: str) -> str:
+    # "Pong" and "PongNoFrameskip-v4" are the same game and must share a panel.
+    try:
+        return resolve_game(name)
+    except UnknownGameError:
+        return name
+
+
+def _select(config, key: str, path: Path, *, required: bool = True):
+    value = OmegaConf.select(config, key, default=None)
+    if required and value is None:
+        raise ReportError(f"{path}: missing key {key!r}")
+    return value
+
+
+def read_config(path: Path) -> tuple[str, int, str]:
+    """``(game, seed, method label)`` from a run's ``config.yaml``."""
+    try:
+        config = OmegaConf.load(path)
+    except Exception as err:  # yaml and OmegaConf raise many types for a broken file
+        raise ReportError(f"{path}: cannot parse YAML ({err})") from err
+    game = _canonical_game(str(_select(config, "game", path)))
+    seed = _select(config, "seed", path)
+    if not isinstance(seed, int):
+        raise ReportError(f"{path}: seed must be an integer, got {seed!r}")
+    pretrain_name = str(_select(config, "pretrain.name", path, required=False) or "none")
+    label = method_label(
+        algo_label=str(_select(config, "algo.label", path)),
+        pretrain_name=pretrain_name,
+        pretrain_label=_select(config, "pretrain.label", path, required=False),
+        transfer_name=str(_select(config, "transfer.name", path, required=False) or "all"),
+    )
+    return game, seed, label
+
+
+def _number(text: str, path: Path, line: int, column: str) -> float:
+    try:
+        value = float(text)
+    except ValueError:
+        raise ReportError(f"{path}, line {line}: {column}={text!r} is not a number") from None
+    if not math.isfinite(value):
+        raise ReportError(f"{path}, line {line}: {column}={text!r} is not finite")
+    return value
+
+
+def read_scores(path: Path) -> tuple[np.ndarray, np.ndarray]:
+    """``(steps, scores)`` from a ``scores.csv``; raises ``ReportError`` naming the file."""
+    with open(path, newline="") as f:
+        rows = list(csv.reader(f))
+    if not rows or tuple(c.strip() for c in rows[0]) != SCORES_HEADER:
+        found = rows[0] if rows else "an empty file"
+        raise ReportError(f"{path}: header must be {','.join(SCORES_HEADER)}, found {found}")
+    steps, scores = [], []
+    for line, row in enumerate(rows[1:], start=2):
+        if not row:  # a trailing blank line
+            continue
+        if len(row) != len(SCORES_HEADER):
+            raise ReportError(
+                f"{path}, line {line}: expected {len(SCORES_HEADER)} columns, got {len(row)}"
+            )
+        step = _number(row[0], path, line, "step")
+        if steps and step <= steps[-1]:
+            raise ReportError(
+                f"{path}, line {line}: step {step:g} does not increase (previous {steps[-1]:g})"
+            )
+        steps.append(step)
+        scores.append(_number(row[1], path, line, "score"))
+    return np.asarray(steps, dtype=np.int64), np.asarray(scores, dtype=np.float64)
+
+
+def load_run(run_dir: Path) -> Run:
+    """Reads one run directory."""
+    run_dir = Path(run_dir)
+    game, seed, method = read_config(run_dir / "config.yaml")
+    steps, scores = read_scores(run_dir / "scores.csv")
+    return Run(path=run_dir, game=game, seed=seed, method=method, steps=steps, scores=scores)
+
+
+def find_runs(paths: Iterable[str | Path]) -> list[Run]:
+    """Every run (a directory with ``config.yaml`` and ``scores.csv``) under ``paths``.
+
+    Raises:
+        ReportError: for a path that does not exist or holds no run, or an unreadable run.
+    """
+    run_dirs: dict[Path, None] = {}  # ordered set: a sweep and a run inside it count once
+    for root in map(Path, paths):
+        if not root.is_dir():
+            raise ReportError(f"{root}: not a directory")
+        found = sorted(
+            p.parent for p in root.rglob("scores.csv") if (p.parent / "config.yaml").is_file()
+        )
+        if not found:
+            raise ReportError(
+                f"{root}: no runs found (no directory with config.yaml and scores.csv)"
+            )
+        run_dirs.update((d.resolve(), None) for d in found)
+    return [load_run(d) for d in run_dirs]

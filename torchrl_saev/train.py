@@ -1,0 +1,108 @@
+"""``python -m torchrl_saev.train``: pre-train (optional), transfer, then A3C / A3CTB (+SIL).
+
+Examples::
+
+    python -m torchrl_saev.train +exp=mspacman             # the paper's best method
+    python -m torchrl_saev.train +exp=pong pretrain=none algo=a3c   # the baseline
+    python -m torchrl_saev.train +exp=smoke                # a tiny run
+    python -m torchrl_saev.train resume=runs/2026-12-13/10-00-00_Pong_a3ctb
+"""
+
+from __future__ import annotations
+
+import logging
+from pathlib import Path
+
+import hydra
+import torch
+from hydra.core.hydra_config import HydraConfig
+from omegaconf import DictConfig, OmegaConf, open_dict
+
+from torchrl_saev.training.optim import make_rmsprop
+from torchrl_saev.training.run_dir import RunDir
+
+log = logging.getLogger("torchrl_saev.train")
+
+CONF_DIR = str(Path(__file__).resolve().parent.parent / "conf")
+
+
+def resumed_config(cfg: DictConfig, overrides: list[str]) -> DictConfig:
+    """The stored config of ``cfg.resume``, with the command line's plain ``key=value``
+    overrides (e.g. a larger ``total_steps``) applied on top."""
+    stored_path = RunDir(cfg.resume).config
+    if not stored_path.is_file():
+        raise FileNotFoundError(f"resume={cfg.resume}: {stored_path} does not exist")
+    stored = OmegaConf.load(stored_path)
+    plain = [o for o in overrides if "=" in o and not o.startswith(("+", "~", "resume="))]
+    leaves = [o for o in plain if OmegaConf.select(stored, o.split("=", 1)[0]) is not None]
+    merged = OmegaConf.merge(stored, OmegaConf.from_dotlist(leaves))
+    with open_dict(merged):
+        merged.resume = cfg.resume
+        merged.run_dir = str(cfg.resume)
+    return merged
+
+
+def transfer_pretrained(cfg: DictConfig, modules) -> list[str]:
+    """Pre-trains (or reuses a cached pre-training) and copies its layers into ``modules``."""
+    if cfg.pretrain.name == "none":
+        return []
+    from torchrl_saev.pretrain import run_pretraining
+    from torchrl_saev.transfer import load_pretrained
+
+    checkpoint = run_pretraining(cfg)
+    copied = load_pretrained(modules, checkpoint, mode=cfg.transfer.mode)
+    log.info("transferred %s from %s", ", ".join(copied), checkpoint)
+    return copied
+
+
+def load_demonstrations(cfg: DictConfig, sil) -> int:
+    """Puts the human demonstrations into the SIL memory, flagged ``is_demo``."""
+    from torchrl_saev.data import PAPER_EPISODES, AtariHumanDemos
+    from torchrl_saev.envs import resolve_game
+
+    game = resolve_game(cfg.game)
+    episodes = cfg.demos.episodes or list(PAPER_EPISODES[game])
+    demos = AtariHumanDemos(
+        game, root=cfg.demos.root, download=cfg.demos.download, episodes=list(episodes)
+    )
+    added = sil.memory.add_demonstrations(demos, input_size=cfg.env.input_size)
+    log.info("loaded %d demonstration transitions into the SIL memory", added)
+    return added
+
+
+def run(cfg: DictConfig):
+    """Builds everything from ``cfg`` and trains; returns the final :class:`TestingScore`."""
+    from torchrl_saev.training.atari_parts import build_modules, build_parts, env_maker
+    from torchrl_saev.training.global_network import GlobalNetwork
+    from torchrl_saev.training.trainer import Trainer
+
+    torch.manual_seed(cfg.seed)
+    modules = build_modules(cfg)
+    optimizer = make_rmsprop(modules.network.parameters(), cfg.optim)
+    network = GlobalNetwork(modules.network.parameters(), optimizer, cfg.optim.max_grad_norm)
+    parts = build_parts(cfg, modules, network)
+    trainer = Trainer(cfg, parts, network)
+    if cfg.resume:
+        trainer.resume(cfg.resume)
+    else:
+        parts.extra_state["transferred"] = transfer_pretrained(cfg, modules)
+        if parts.sil is not None and cfg.algo.sil.load_demos:
+            load_demonstrations(cfg, parts.sil)
+    eval_env = env_maker(cfg, testing=True)(num_envs=cfg.eval.num_envs, seed=cfg.seed + 10_000)
+    try:
+        return trainer.train(eval_env)
+    finally:
+        eval_env.close()
+
+
+@hydra.main(config_path="../conf", config_name="config", version_base=None)
+def main(cfg: DictConfig) -> None:
+    if cfg.resume:
+        cfg = resumed_config(cfg, list(HydraConfig.get().overrides.task))
+    score = run(cfg)
+    if score is not None:
+        log.info("final testing score %.1f over %d games", score.score, score.games)
+
+
+if __name__ == "__main__":
+    main()

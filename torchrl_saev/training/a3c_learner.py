@@ -1,0 +1,39 @@
+"""The A3C learner: one update of the global network per actor's ``t_max`` segment."""
+
+from __future__ import annotations
+
+import torch
+from tensordict import TensorDict, TensorDictBase
+
+from torchrl_saev.training.global_network import GlobalNetwork
+
+A3C_LOSS_KEYS = ("loss_objective", "loss_critic", "loss_entropy")
+
+
+class A3CLearner:
+    """Applies a :class:`~torchrl_saev.objectives.TBA3CLoss` (or any loss returning
+    ``loss_objective``, ``loss_critic`` and ``loss_entropy``) segment by segment.
+
+    A collector batch ``[num_actors, t_max]`` holds one segment per actor; each
+    segment is its own update, as each of A3C's actor-learners would have made
+    it, rather than one large synchronous (A2C) batch.
+    """
+
+    def __init__(self, loss_module: torch.nn.Module, network: GlobalNetwork):
+        self.loss_module = loss_module
+        self.network = network
+
+    def update(self, segment: TensorDictBase) -> TensorDict:
+        """One update from a single segment ``[t_max]``; returns the detached losses."""
+        losses = self.loss_module(segment)
+        total = sum(losses[key] for key in A3C_LOSS_KEYS)
+        grad_norm = self.network.apply(total)
+        out = losses.detach()
+        out["grad_norm"] = torch.tensor(grad_norm)
+        return out
+
+    def update_batch(self, batch: TensorDictBase) -> TensorDict:
+        """One update per actor segment of ``batch`` (``[*actors, t_max]``); mean metrics."""
+        segments = batch.reshape(-1, batch.shape[-1])
+        metrics = [self.update(segments[i]) for i in range(segments.shape[0])]
+        return torch.stack(metrics).mean()

@@ -1,0 +1,76 @@
+"""Files of one training run: resolved config, testing-score CSV, checkpoints.
+
+``<run_dir>/config.yaml``            the resolved config
+``<run_dir>/scores.csv``             ``step,score,games,wall_time``, one row per testing score
+``<run_dir>/checkpoints/last.pt``    network, optimizer, counters (atomic)
+``<run_dir>/checkpoints/memory/``    the SIL memory of the last checkpoint
+``<run_dir>/logs/``                  TorchRL logger output (CSV or TensorBoard)
+"""
+
+from __future__ import annotations
+
+import csv
+import os
+from pathlib import Path
+
+from omegaconf import DictConfig, OmegaConf
+
+from torchrl_saev.checkpoint import atomic_write
+
+SCORES_HEADER = ("step", "score", "games", "wall_time")
+
+
+class RunDir:
+    def __init__(self, path: str | os.PathLike):
+        self.path = Path(path)
+        self.path.mkdir(parents=True, exist_ok=True)
+
+    @property
+    def config(self) -> Path:
+        return self.path / "config.yaml"
+
+    @property
+    def scores(self) -> Path:
+        return self.path / "scores.csv"
+
+    @property
+    def checkpoint(self) -> Path:
+        return self.path / "checkpoints" / "last.pt"
+
+    @property
+    def memory(self) -> Path:
+        return self.path / "checkpoints" / "memory"
+
+    @property
+    def logs(self) -> Path:
+        return self.path / "logs"
+
+    def write_config(self, cfg: DictConfig) -> None:
+        text = OmegaConf.to_yaml(cfg, resolve=True).encode()
+        atomic_write(self.config, lambda f: f.write(text))
+
+    def append_score(self, step: int, score: float, games: int, wall_time: float) -> None:
+        new = not self.scores.exists()
+        with open(self.scores, "a", newline="") as f:
+            writer = csv.writer(f)
+            if new:
+                writer.writerow(SCORES_HEADER)
+            writer.writerow([step, f"{score:.6g}", games, f"{wall_time:.1f}"])
+            f.flush()
+            os.fsync(f.fileno())
+
+    def truncate_scores(self, step: int) -> None:
+        """Drops rows written after ``step`` (a crash between a score and its checkpoint)."""
+        if not self.scores.exists():
+            return
+        with open(self.scores, newline="") as f:
+            rows = list(csv.DictReader(f))
+        kept = [r for r in rows if int(r["step"]) <= step]
+        if len(kept) == len(rows):
+            return
+
+        def write(f):
+            lines = [",".join(SCORES_HEADER)] + [",".join(r[k] for k in SCORES_HEADER) for r in kept]
+            f.write(("\n".join(lines) + "\n").encode())
+
+        atomic_write(self.scores, write)

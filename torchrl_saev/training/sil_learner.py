@@ -1,0 +1,176 @@
+"""The SIL learner of Algorithm 1: replay minibatches from D, update the global network.
+
+It runs beside the A3C learner either asynchronously (its own thread, as in
+the paper) or interleaved (called by the trainer after A3C updates, which is
+deterministic and what the tests use). The ``max_sample_ratio`` setting caps
+how many SIL samples it may consume per A3C sample, because on a small machine
+an unthrottled SIL thread takes the cores the actors need.
+"""
+
+from __future__ import annotations
+
+import threading
+import time
+
+import torch
+from tensordict import TensorDict
+
+from torchrl_saev.training.episodes import EpisodeQueue
+from torchrl_saev.training.global_network import GlobalNetwork
+
+SIL_LOSS_KEYS = ("loss_sil_policy", "loss_sil_value", "loss_sil_entropy")
+
+
+class SILLearner:
+    """Drains finished episodes into the memory and runs rounds of ``minibatches`` updates.
+
+    Args:
+        memory: a :class:`~torchrl_saev.replay.SILMemory`.
+        loss_module: a :class:`~torchrl_saev.objectives.SILLoss`.
+        network: the shared :class:`GlobalNetwork`.
+        episodes: the actors' :class:`EpisodeQueue`.
+        batch_size, minibatches, min_size: the paper's M = 4 minibatches of 512
+            once D holds 2,048 transitions.
+        max_sample_ratio: at most this many SIL samples per A3C sample (``None``:
+            no cap).
+        rounds_per_update: in interleaved mode, SIL rounds per A3C update.
+    """
+
+    def __init__(
+        self,
+        memory,
+        loss_module: torch.nn.Module,
+        network: GlobalNetwork,
+        episodes: EpisodeQueue,
+        *,
+        batch_size: int = 512,
+        minibatches: int = 4,
+        min_size: int = 2048,
+        max_sample_ratio: float | None = None,
+        rounds_per_update: float = 1.0,
+        device: torch.device | str = "cpu",
+    ):
+        self.memory = memory
+        self.loss_module = loss_module
+        self.network = network
+        self.episodes = episodes
+        self.batch_size = batch_size
+        self.minibatches = minibatches
+        self.min_size = min_size
+        self.max_sample_ratio = max_sample_ratio
+        self.rounds_per_update = rounds_per_update
+        self.device = torch.device(device)
+        self._credit = 0.0
+        self.samples = 0
+        self.rounds = 0
+        self.demo_samples = 0
+        self.last_metrics: TensorDict | None = None
+        self._a3c_samples = 0
+        self._stop = threading.Event()
+        self._thread: threading.Thread | None = None
+        self._error: BaseException | None = None
+
+    def drain(self) -> int:
+        """Moves queued episodes into D; returns how many transitions were added."""
+        added = 0
+        for episode in self.episodes.drain():
+            self.memory.add_episode(episode)
+            added += episode.shape[0]
+        return added
+
+    def ready(self) -> bool:
+        if len(self.memory) < self.min_size:
+            return False
+        if self.max_sample_ratio is None:
+            return True
+        return self.samples + self.batch_size * self.minibatches <= (
+            self.max_sample_ratio * self._a3c_samples
+        )
+
+    def _minibatch(self) -> TensorDict:
+        batch = self.memory.sample(self.batch_size).to(self.device)
+        losses = self.loss_module(batch)
+        self.network.apply(sum(losses[k] for k in SIL_LOSS_KEYS if k in losses.keys()))
+        if getattr(self.memory, "prioritized", False):
+            self.memory.update_priority(batch["index"], batch["sil_priority"])
+        self.samples += batch.shape[0]
+        self.demo_samples += int(batch["is_demo"].sum())
+        return losses.detach()
+
+    def round(self) -> TensorDict | None:
+        """Drain the queue and, when D is large enough, run one round of M minibatches."""
+        self.drain()
+        if not self.ready():
+            return None
+        metrics = torch.stack([self._minibatch() for _ in range(self.minibatches)]).mean()
+        self.rounds += 1
+        self.last_metrics = metrics
+        return metrics
+
+    def record_a3c_samples(self, count: int) -> None:
+        """Tells the learner how many samples the A3C learner consumed (for the ratio)."""
+        self._a3c_samples += count
+
+    def run_interleaved(self, updates: int) -> int:
+        """Interleaved mode: the rounds owed after ``updates`` A3C updates; returns how many ran."""
+        self._credit += self.rounds_per_update * updates
+        ran = 0
+        while self._credit >= 1.0:
+            self._credit -= 1.0
+            if self.round() is None:
+                break
+            ran += 1
+        return ran
+
+    def counters(self) -> dict[str, float]:
+        """What a checkpoint keeps so the logged ratios continue across a resume."""
+        return {
+            "samples": self.samples,
+            "rounds": self.rounds,
+            "demo_samples": self.demo_samples,
+            "a3c_samples": self._a3c_samples,
+        }
+
+    def load_counters(self, counters: dict[str, float]) -> None:
+        self.samples = int(counters["samples"])
+        self.rounds = int(counters["rounds"])
+        self.demo_samples = int(counters["demo_samples"])
+        self._a3c_samples = int(counters["a3c_samples"])
+
+    def metrics(self) -> dict[str, float]:
+        """SIL figures for the log: sample ratio, demo share, D's size, the last losses."""
+        out = {
+            "sil/rounds": float(self.rounds),
+            "sil/memory_size": float(len(self.memory)),
+            "sil/sample_ratio": self.samples / max(self._a3c_samples, 1),
+            "sil/demo_sample_share": self.demo_samples / max(self.samples, 1),
+            "sil/memory_demo_fraction": float(self.memory.demo_fraction),
+        }
+        if self.last_metrics is not None:
+            out.update({f"sil/{k}": float(v) for k, v in self.last_metrics.items()})
+        return out
+
+    # asynchronous mode
+    def _loop(self) -> None:
+        try:
+            while not self._stop.is_set():
+                if self.round() is None:
+                    time.sleep(0.01)
+        except BaseException as err:  # surfaced by check() in the trainer's thread
+            self._error = err
+
+    def start(self) -> None:
+        self._thread = threading.Thread(target=self._loop, name="sil-learner", daemon=True)
+        self._thread.start()
+
+    def check(self) -> None:
+        """Re-raises an error of the SIL thread in the caller's thread."""
+        if self._error is not None:
+            raise RuntimeError("the SIL learner thread failed") from self._error
+
+    def stop(self) -> None:
+        self._stop.set()
+        if self._thread is not None:
+            self._thread.join()
+            self._thread = None
+        self.check()

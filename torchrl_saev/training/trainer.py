@@ -1,0 +1,241 @@
+"""The training loop: asynchronous actors, the A3C learner, the SIL learner, testing, checkpoints."""
+
+from __future__ import annotations
+
+import logging
+import sys
+import time
+from dataclasses import dataclass, field
+
+import torch
+from omegaconf import DictConfig, OmegaConf
+from tensordict import TensorDictBase
+from torchrl.record.loggers import Logger, get_logger
+from tqdm import tqdm
+
+from torchrl_saev.checkpoint import load_checkpoint, save_checkpoint
+from torchrl_saev.training.a3c_learner import A3CLearner
+from torchrl_saev.training.collector import EnvMaker, make_collector
+from torchrl_saev.training.global_network import GlobalNetwork
+from torchrl_saev.training.optim import annealed_lr, make_rmsprop, set_lr
+from torchrl_saev.training.run_dir import RunDir
+from torchrl_saev.training.sil_learner import SILLearner
+from torchrl_saev.training.testing_score import TestingScore, testing_score
+
+log = logging.getLogger(__name__)
+
+
+@dataclass
+class TrainingParts:
+    """What the trainer trains; ``torchrl_saev.train`` builds them from the config.
+
+    ``make_env(num_envs=..., seed=...)`` must be picklable (the actors' processes
+    call it). ``score_key``/``game_over_key`` name where the env reports the
+    whole-game score and its end.
+    """
+
+    network: torch.nn.Module
+    actor: torch.nn.Module
+    loss_module: torch.nn.Module
+    make_env: EnvMaker
+    sil: SILLearner | None = None
+    score_key: tuple = ("next", "episode_score")
+    game_over_key: tuple = ("next", "game_over")
+    extra_state: dict = field(default_factory=dict)
+
+
+class Trainer:
+    """Runs A3C / A3CTB (+SIL) as configured by ``cfg`` (see ``conf/config.yaml``).
+
+    Counts agent steps (one env step = 4 frames); every ``eval.interval`` steps it
+    measures the testing score on a separate env, appends it to
+    ``scores.csv`` and writes a checkpoint atomically; ``cfg.resume`` (a run
+    directory) continues from the last checkpoint with the same step count.
+    """
+
+    def __init__(self, cfg: DictConfig, parts: TrainingParts, network: GlobalNetwork | None = None):
+        self.cfg = cfg
+        self.parts = parts
+        self.run_dir = RunDir(cfg.run_dir)
+        self.device = torch.device(cfg.device)
+        if network is None:
+            optimizer = make_rmsprop(parts.network.parameters(), cfg.optim)
+            network = GlobalNetwork(parts.network.parameters(), optimizer, cfg.optim.max_grad_norm)
+        self.network = network
+        self.a3c = A3CLearner(parts.loss_module, network)
+        self.step = 0
+        self.next_eval = 0 if cfg.eval.at_start else cfg.eval.interval
+        self.last_score: TestingScore | None = None
+        self.start_time = time.time()
+        self.wall_offset = 0.0
+        self.train_scores: list[float] = []
+        self.logger: Logger | None = None
+        self._logger_state: dict | None = None
+        self._last_eval_step = -1
+
+    # -- state ---------------------------------------------------------------
+    def state_dict(self) -> dict:
+        with self.network.lock:
+            state = {
+                "network": {k: v.clone() for k, v in self.parts.network.state_dict().items()},
+                "optimizer": self.network.optimizer.state_dict(),
+            }
+        state.update(
+            step=self.step,
+            updates=self.network.updates,
+            next_eval=self.next_eval,
+            wall_time=self.wall_time(),
+            config=OmegaConf.to_container(self.cfg, resolve=True),
+            rng=torch.get_rng_state(),
+            logger=self.logger.state_dict() if hasattr(self.logger, "state_dict") else None,
+            **self.parts.extra_state,
+        )
+        if self.parts.sil is not None:
+            state["sil"] = self.parts.sil.counters()
+        return state
+
+    def save(self) -> None:
+        sil = self.parts.sil
+        if sil is not None and self.cfg.checkpoint.keep_memory:
+            sil.memory.save(self.run_dir.memory)
+        save_checkpoint(self.state_dict(), self.run_dir.checkpoint)
+
+    def resume(self, run_dir) -> None:
+        """Continues from ``<run_dir>/checkpoints/last.pt`` (and its SIL memory)."""
+        state = load_checkpoint(RunDir(run_dir).checkpoint, map_location=self.device)
+        self.parts.network.load_state_dict(state["network"])
+        self.network.optimizer.load_state_dict(state["optimizer"])
+        self.step, self.next_eval = int(state["step"]), int(state["next_eval"])
+        self.network.updates = int(state["updates"])
+        self.wall_offset = float(state["wall_time"])
+        torch.set_rng_state(state["rng"])
+        sil = self.parts.sil
+        if sil is not None and "sil" in state:
+            sil.load_counters(state["sil"])
+            if RunDir(run_dir).memory.exists():
+                sil.memory.load(RunDir(run_dir).memory)
+        self.run_dir.truncate_scores(self.step)
+        self._logger_state = state.get("logger")
+        log.info("resumed %s at step %d", run_dir, self.step)
+
+    def wall_time(self) -> float:
+        return self.wall_offset + time.time() - self.start_time
+
+    # -- pieces of the loop ----------------------------------------------------
+    def _make_logger(self) -> Logger:
+        return get_logger(
+            self.cfg.logger.backend,
+            logger_name=str(self.run_dir.logs),
+            experiment_name="train",
+            state_dict=self._logger_state,
+        )
+
+    def evaluate(self, env) -> TestingScore:
+        score = testing_score(
+            env,
+            self.parts.actor,
+            self.cfg.eval.steps,
+            score_key=self.parts.score_key,
+            game_over_key=self.parts.game_over_key,
+        )
+        self.last_score = score
+        self.run_dir.append_score(self.step, score.score, score.games, self.wall_time())
+        self.logger.log_scalar("test/score", score.score, step=self.step)
+        self.logger.log_scalar("test/games", score.games, step=self.step)
+        log.info("step %d: testing score %.1f over %d games", self.step, score.score, score.games)
+        return score
+
+    def _record_games(self, batch: TensorDictBase) -> None:
+        over = batch[self.parts.game_over_key].reshape(-1)
+        if over.any():
+            self.train_scores.extend(batch[self.parts.score_key].reshape(-1)[over].tolist())
+
+    def _log_training(self, metrics: TensorDictBase, lr: float, steps_per_s: float) -> None:
+        values = {f"train/{k}": float(v) for k, v in metrics.items()}
+        values.update({"train/lr": lr, "train/steps_per_s": steps_per_s})
+        if self.train_scores:
+            values["train/game_score"] = sum(self.train_scores) / len(self.train_scores)
+            self.train_scores.clear()
+        if self.parts.sil is not None:
+            values.update(self.parts.sil.metrics())
+        for name, value in values.items():
+            self.logger.log_scalar(name, value, step=self.step)
+
+    def _sil_after_update(self, batch: TensorDictBase) -> None:
+        sil = self.parts.sil
+        if sil is None:
+            return
+        sil.record_a3c_samples(batch.numel())
+        if self.cfg.algo.sil.mode == "interleaved":
+            sil.run_interleaved(updates=batch.shape[:-1].numel())
+        else:
+            sil.check()
+
+    # -- the loop ----------------------------------------------------------------
+    def train(self, eval_env) -> TestingScore | None:
+        """Trains until ``cfg.total_steps`` agent steps; returns the last testing score."""
+        cfg = self.cfg
+        self.run_dir.write_config(cfg)
+        self.logger = self._make_logger()
+        if self.step >= cfg.total_steps:
+            return self.last_score
+        if self.step >= self.next_eval:
+            self._evaluate_and_save(eval_env)
+        collector = make_collector(
+            self.parts.make_env,
+            self.parts.actor,
+            num_actors=cfg.collector.num_actors,
+            num_workers=cfg.collector.num_workers,
+            t_max=cfg.collector.t_max,
+            total_steps=cfg.total_steps - self.step,
+            seed=cfg.seed + self.step,
+            policy_device=cfg.collector.device,
+        )
+        sil = self.parts.sil
+        if sil is not None and cfg.algo.sil.mode == "async":
+            sil.start()
+        bar = tqdm(
+            total=cfg.total_steps, initial=self.step, unit="step", dynamic_ncols=True,
+            mininterval=1.0 if sys.stderr.isatty() else 30.0, desc=f"{cfg.game} {cfg.algo.name}",
+        )
+        next_log, window_start, window_steps = self.step, time.time(), 0
+        try:
+            for batch in collector:
+                lr = annealed_lr(cfg.optim.lr, self.step, cfg.total_steps, cfg.optim.anneal_lr)
+                set_lr(self.network.optimizer, lr)
+                metrics = self.a3c.update_batch(batch.to(self.device))
+                if self.device.type != "cpu" or cfg.collector.device != "cpu":
+                    collector.update_policy_weights_()
+                if sil is not None:
+                    sil.episodes.add_batch(batch)
+                self._record_games(batch)
+                self.step += batch.numel()
+                window_steps += batch.numel()
+                self._sil_after_update(batch)
+                bar.update(batch.numel())
+                if self.step >= next_log:
+                    rate = window_steps / max(time.time() - window_start, 1e-9)
+                    self._log_training(metrics, lr, rate)
+                    test = "-" if self.last_score is None else f"{self.last_score.score:.1f}"
+                    bar.set_postfix(sps=f"{rate:.0f}", test=test, refresh=False)
+                    next_log = self.step + cfg.logger.log_interval
+                    window_start, window_steps = time.time(), 0
+                if self.step >= self.next_eval:
+                    self._evaluate_and_save(eval_env)
+                if self.step >= cfg.total_steps:
+                    break
+        finally:
+            bar.close()
+            if sil is not None:
+                sil.stop()
+            collector.shutdown()
+        if self._last_eval_step < self.step:
+            self._evaluate_and_save(eval_env)
+        return self.last_score
+
+    def _evaluate_and_save(self, eval_env) -> None:
+        self.evaluate(eval_env)
+        self._last_eval_step = self.step
+        while self.next_eval <= self.step:
+            self.next_eval += self.cfg.eval.interval
+        self.save()

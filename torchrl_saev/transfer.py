@@ -1,0 +1,141 @@
+"""Transfer of a pre-trained network into the A3C learner's network (the paper's theta <- theta_s).
+
+Two modes, the paper's:
+
+- ``"all"``: conv1-3, fc1, fc2 and fc3. fc3 is copied only when the value head
+  was pre-trained ([SL+V], [SL+V+AE]); after [SL] or [AE] it keeps its fresh
+  initialisation (and fc2 too after [AE], which does not train it), with a
+  warning.
+- ``"no_fc"``: conv1-3 and fc1; fc2 and fc3 keep their fresh initialisation.
+"""
+
+from __future__ import annotations
+
+import logging
+import os
+import warnings
+from collections.abc import Mapping
+from typing import Any
+
+import torch
+
+from torchrl_saev.checkpoint import load_checkpoint
+from torchrl_saev.models import TRUNK_LAYERS, A3CModules, A3CNetwork
+
+logger = logging.getLogger(__name__)
+
+TRANSFER_LAYERS = {
+    "all": ("conv1", "conv2", "conv3", "fc1", "fc2", "fc3"),
+    "no_fc": ("conv1", "conv2", "conv3", "fc1"),
+}
+
+
+class TransferError(ValueError):
+    """A pre-trained checkpoint that does not fit the network it is copied into."""
+
+
+def transfer_layers(mode: str, pretrain_info: Mapping[str, Any]) -> tuple[str, ...]:
+    """The layers ``mode`` copies from a checkpoint whose ``"pretrain"`` entry is ``pretrain_info``.
+
+    Heads that the pre-training did not train (``pretrain_info["policy_trained"]``,
+    ``pretrain_info["value_trained"]``) are left out of ``"all"``.
+    """
+    if mode not in TRANSFER_LAYERS:
+        raise ValueError(f"unknown transfer mode {mode!r}; expected one of {list(TRANSFER_LAYERS)}")
+    layers = TRANSFER_LAYERS[mode]
+    skipped = [
+        head for head, key in (("fc2", "policy_trained"), ("fc3", "value_trained"))
+        if head in layers and not pretrain_info.get(key, True)
+    ]
+    if skipped:
+        name = pretrain_info.get("name", "?")
+        message = (
+            f"transfer {mode!r}: {', '.join(skipped)} not pre-trained by [{name}], "
+            "kept freshly initialised"
+        )
+        warnings.warn(message, stacklevel=3)
+    return tuple(layer for layer in layers if layer not in skipped)
+
+
+def _network_state(checkpoint: Mapping[str, Any]) -> Mapping[str, torch.Tensor]:
+    if "network" not in checkpoint:
+        raise TransferError(
+            f"not a pre-training checkpoint: no 'network' entry (keys: {sorted(checkpoint)})"
+        )
+    return checkpoint["network"]
+
+
+def _check_input(network: A3CNetwork, checkpoint: Mapping[str, Any]) -> None:
+    """84 and 88 inputs both give an 11x11x64 feature map, so only the recorded
+    input size tells the weights apart: conv1 would see frames of another scale."""
+    trunk = network.trunk
+    size = checkpoint.get("input_size", trunk.input_size)
+    if size != trunk.input_size:
+        raise TransferError(
+            f"layer conv1: checkpoint trained on input {(trunk.frame_stack, size, size)}, "
+            f"the network takes {(trunk.frame_stack, trunk.input_size, trunk.input_size)}"
+        )
+
+
+def load_pretrained(
+    modules: A3CModules | A3CNetwork,
+    checkpoint: str | os.PathLike | Mapping[str, Any],
+    mode: str = "all",
+) -> list[str]:
+    """Copies the pre-trained layers of ``checkpoint`` into ``modules``' network.
+
+    Args:
+        modules: the learner's :class:`~torchrl_saev.models.A3CModules` or
+            :class:`~torchrl_saev.models.A3CNetwork`; copied into in place.
+        checkpoint: a path to a checkpoint written by
+            :func:`torchrl_saev.pretrain.run_pretraining`, or that checkpoint loaded.
+        mode: ``"all"`` or ``"no_fc"`` (see the module docstring).
+
+    Returns:
+        The names of the layers copied, e.g. ``["conv1", "conv2", "conv3", "fc1"]``.
+
+    Raises:
+        TransferError: a layer of the checkpoint is missing or has another shape
+            than the network's (another game's number of actions, another input
+            size or another network), naming the layer and both shapes.
+
+    Examples:
+        >>> import warnings
+        >>> from torchrl_saev.models import make_a3c_modules
+        >>> source, target = make_a3c_modules(9), make_a3c_modules(9)
+        >>> ckpt = {"network": source.network.state_dict(),
+        ...         "pretrain": {"name": "SL", "value_trained": False}}
+        >>> with warnings.catch_warnings():
+        ...     warnings.simplefilter("ignore")
+        ...     load_pretrained(target, ckpt, "all")
+        ['conv1', 'conv2', 'conv3', 'fc1', 'fc2']
+    """
+    network = modules.network if isinstance(modules, A3CModules) else modules
+    if not isinstance(network, A3CNetwork):
+        raise TypeError(f"load_pretrained expects A3CModules or A3CNetwork, got {type(modules)}")
+    if not isinstance(checkpoint, Mapping):
+        checkpoint = load_checkpoint(checkpoint)
+    source = _network_state(checkpoint)
+    _check_input(network, checkpoint)
+    layers = transfer_layers(mode, checkpoint.get("pretrain", {}))
+    # check every layer before copying any, so a mismatch leaves the network untouched
+    pairs = []
+    for layer in layers:
+        for name, param in network.layer(layer).named_parameters():
+            key = f"{'trunk.' if layer in TRUNK_LAYERS else ''}{layer}.{name}"
+            if key not in source:
+                raise TransferError(f"layer {layer}: checkpoint has no {key!r}")
+            if source[key].shape != param.shape:
+                raise TransferError(
+                    f"layer {layer}: checkpoint {key} has shape {tuple(source[key].shape)}, "
+                    f"the network expects {tuple(param.shape)} "
+                    f"(checkpoint game {checkpoint.get('game', '?')}, "
+                    f"{checkpoint.get('num_actions', '?')} actions, "
+                    f"input {checkpoint.get('input_size', '?')})"
+                )
+            pairs.append((param, source[key]))
+    with torch.no_grad():
+        for param, value in pairs:
+            param.copy_(value)
+    logger.info("transferred %s (mode %r)", ", ".join(layers), mode)
+    return list(layers)
