@@ -4,7 +4,9 @@ Measures the plain gymnasium wrapper (no TorchRL), ``make_atari_env`` in one pro
 ``make_vector_atari_env(.., 8)`` and, for comparison, a TorchRL ``SerialEnv`` of 8
 ``make_atari_env`` (the alternative ``make_vector_atari_env`` was chosen against).
 
-    python benchmarks/env_speed.py --steps 1000
+    python benchmarks/env_speed.py --steps 1000 --repeats 3
+
+The machine may be shared, so each number is the best of ``--repeats`` runs.
 """
 
 from __future__ import annotations
@@ -51,22 +53,28 @@ def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__)
     parser.add_argument("--steps", type=int, default=1000, help="agent steps per single env")
     parser.add_argument("--num-envs", type=int, default=8)
+    parser.add_argument("--repeats", type=int, default=3, help="best of this many runs")
     args = parser.parse_args()
     torch.set_num_threads(1)
-    n = args.num_envs
-    vector_steps = max(args.steps // n, 1)
+    n, steps = args.num_envs, args.steps
+    vector_steps = max(steps // n, 1)
     results: dict[str, float] = {}
     for game in ("Pong", "MsPacman"):
-        results[f"{game}/gymnasium_wrapper"] = gym_steps_per_second(game, args.steps)
-        results[f"{game}/make_atari_env"] = torchrl_steps_per_second(
-            make_atari_env(game), args.steps
-        )
-        results[f"{game}/make_vector_atari_env_{n}"] = torchrl_steps_per_second(
-            make_vector_atari_env(game, n), vector_steps
-        )
-        results[f"{game}/serial_env_{n}"] = torchrl_steps_per_second(
-            SerialEnv(n, functools.partial(make_atari_env, game)), vector_steps
-        )
+        runs = {
+            "gymnasium_wrapper": lambda g=game: gym_steps_per_second(g, steps),
+            "make_atari_env": lambda g=game: torchrl_steps_per_second(make_atari_env(g), steps),
+            f"make_vector_atari_env_{n}": lambda g=game: torchrl_steps_per_second(
+                make_vector_atari_env(g, n), vector_steps
+            ),
+            f"serial_env_{n}": lambda g=game: torchrl_steps_per_second(
+                SerialEnv(n, functools.partial(make_atari_env, g)), vector_steps
+            ),
+        }
+        # interleaved repeats, so a burst of load elsewhere hits every variant alike
+        for _ in range(args.repeats):
+            for name, run in runs.items():
+                key = f"{game}/{name}"
+                results[key] = max(results.get(key, 0.0), run())
     print(json.dumps({k: round(v, 1) for k, v in results.items()}, indent=2))
 
 

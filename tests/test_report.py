@@ -7,9 +7,13 @@ from pathlib import Path
 
 import numpy as np
 import pytest
+from hydra import compose, initialize_config_dir
+from hydra._internal.core_plugins.basic_sweeper import BasicSweeper
+from hydra.core.override_parser.overrides_parser import OverridesParser
 
 from torchrl_saev.report import build_report, main, parse_steps
 from torchrl_saev.reporting import (
+    PAPER_FIGURES,
     ReportError,
     compute_curves,
     find_runs,
@@ -20,6 +24,7 @@ from torchrl_saev.reporting import (
     mean_curve,
     method_label,
     normalised_auc,
+    paper_figures,
     plot_curves,
     score_at,
     steps_to_threshold,
@@ -27,6 +32,7 @@ from torchrl_saev.reporting import (
 )
 
 HEADER = "step,score,games,wall_time"
+CONF = Path(__file__).resolve().parents[1] / "conf"
 
 
 def write_run(
@@ -260,3 +266,70 @@ def test_error_for_an_empty_csv_and_a_config_without_game(tmp_path: Path) -> Non
     (run / "config.yaml").write_text("seed: 0\nalgo:\n  label: A3C\n")
     with pytest.raises(ReportError, match=r"config.yaml: missing key 'game'"):
         load_run(run)
+
+
+def test_paper_figures_pick_their_methods(tmp_path: Path) -> None:
+    write_run(tmp_path, "a", SEED0, algo=("a3c", "A3C"))
+    write_run(tmp_path, "b", SEED0)
+    write_run(tmp_path, "c", SEED0, pretrain=("sl", "[SL]"))
+    figures = paper_figures(compute_curves(find_runs([tmp_path])))
+    assert {k: [c.method for c in v[1]] for k, v in figures.items()} == {
+        "fig1_baselines": ["A3C", "A3CTB+SIL"],
+        "fig2_pretrain_all": ["A3CTB+SIL", "[SL]"],
+    }
+    outputs = build_report([tmp_path], tmp_path / "out")
+    assert [p.name for p in outputs.figures] == [
+        "curves.png",
+        "fig1_baselines.png",
+        "fig2_pretrain_all.png",
+    ]
+
+
+def sweep_jobs(sweep: str, *command_line: str) -> list[tuple[str, int, bool]]:
+    """(method, seed, load_demos) of every job of ``-m +exp=mspacman +sweep=<sweep> ...``.
+
+    Expands the sweep as Hydra's basic sweeper does (its params, then the command line, which
+    wins for a key it repeats) and composes each job's config.
+    """
+    base = ["+exp=mspacman", f"+sweep={sweep}"]
+    with initialize_config_dir(config_dir=str(CONF), version_base=None):
+        params = compose("config", overrides=base, return_hydra_config=True).hydra.sweeper.params
+        arguments = [f"{k}={v}" for k, v in params.items()] + list(command_line)
+        (batch,) = BasicSweeper.split_arguments(
+            OverridesParser.create().parse_overrides(arguments), None
+        )
+        jobs = []
+        for job in batch:
+            cfg = compose("config", overrides=base + job)
+            label = method_label(
+                cfg.algo.label, cfg.pretrain.name, cfg.pretrain.label, cfg.transfer.name
+            )
+            jobs.append((label, cfg.seed, bool(cfg.algo.sil.get("load_demos", False))))
+    return jobs
+
+
+@pytest.mark.parametrize("sweep", list(PAPER_FIGURES))
+def test_sweeps_compose_to_the_papers_figures(sweep: str) -> None:
+    methods = PAPER_FIGURES[sweep][1]
+    if sweep != "fig1_baselines":  # the A3CTB+SIL baseline comes from fig1_baselines
+        methods = tuple(m for m in methods if m != "A3CTB+SIL")
+    # seed=0 from the command line keeps the test short; the sweep's own seeds come next
+    jobs = sweep_jobs(sweep, "seed=0")
+    assert sorted(m for m, _, _ in jobs) == sorted(methods)
+    # demonstrations go into the SIL memory exactly when the network was pre-trained
+    assert all(load == (sweep != "fig1_baselines") for _, _, load in jobs)
+
+
+def test_sweep_seeds_and_budget_from_the_command_line() -> None:
+    with initialize_config_dir(config_dir=str(CONF), version_base=None):
+        for sweep in PAPER_FIGURES:
+            hydra_cfg = compose(
+                "config", overrides=["+exp=mspacman", f"+sweep={sweep}"], return_hydra_config=True
+            ).hydra
+            assert hydra_cfg.sweeper.params.seed == "0,1,2"  # three trials, as the paper
+        cfg = compose(
+            "config", overrides=["+exp=mspacman", "+sweep=fig1_baselines", "total_steps=1000"]
+        )
+    assert cfg.total_steps == 1000
+    jobs = sweep_jobs("fig1_baselines", "seed=0,1", "algo=a3c")
+    assert sorted(jobs) == [("A3C", 0, False), ("A3C", 1, False)]

@@ -21,8 +21,12 @@ VARIANTS = {
     "sl_v_ae": dict(supervised=True, value=True, reconstruction=True),
     "ae": dict(supervised=False, value=False, reconstruction=True),
 }
-TRUNK_WEIGHTS = ["trunk.conv1.weight", "trunk.conv2.weight", "trunk.conv3.weight",
-                 "trunk.fc1.weight"]
+TRUNK_WEIGHTS = [
+    "trunk.conv1.weight",
+    "trunk.conv2.weight",
+    "trunk.conv3.weight",
+    "trunk.fc1.weight",
+]
 
 
 def tiny(seed: int = 0):
@@ -68,8 +72,11 @@ def test_values_against_hand_computation(variant):
     # pi = (1/4, 1/4, 1/2): CE of actions (0, 2, 1) = (2 ln2, ln2, 2 ln2); G - V = (1, -0.5, 2)
     expected = {
         "sl": {"loss_supervised": 5 * ln2 / 3, "accuracy": 1 / 3},
-        "sl_v": {"loss_supervised": (2 * ln2 * 1 + 0 + 2 * ln2 * 2) / 3,
-                 "loss_value": 0.5 * (1 + 0.25 + 4) / 3, "accuracy": 1 / 3},
+        "sl_v": {
+            "loss_supervised": (2 * ln2 * 1 + 0 + 2 * ln2 * 2) / 3,
+            "loss_value": 0.5 * (1 + 0.25 + 4) / 3,
+            "accuracy": 1 / 3,
+        },
         "ae": {},
     }
     expected["sl_v_ae"] = dict(expected["sl_v"])
@@ -86,8 +93,15 @@ def test_values_against_hand_computation(variant):
 def test_weights_scale_terms():
     modules, decoder = tiny()
     fixed_heads(modules, decoder)
-    out = make_loss(modules, decoder, "sl_v_ae", l2=0.0, supervised_weight=2.0,
-                    value_weight=0.005, reconstruction_weight=0.1)(batch())
+    out = make_loss(
+        modules,
+        decoder,
+        "sl_v_ae",
+        l2=0.0,
+        supervised_weight=2.0,
+        value_weight=0.005,
+        reconstruction_weight=0.1,
+    )(batch())
     assert out["loss_supervised"].item() == pytest.approx(2.0 * 2 * math.log(2.0), rel=1e-5)
     assert out["loss_value"].item() == pytest.approx(0.005 * 0.875, rel=1e-5)
     assert out["loss_reconstruction"].item() == pytest.approx(0.1 * 75.52 / 3, rel=1e-5)
@@ -95,8 +109,12 @@ def test_weights_scale_terms():
 
 @pytest.mark.parametrize(
     "variant,heads",
-    [("sl", ["fc2.weight"]), ("sl_v", ["fc2.weight", "fc3.weight"]),
-     ("sl_v_ae", ["fc2.weight", "fc3.weight"]), ("ae", [])],
+    [
+        ("sl", ["fc2.weight"]),
+        ("sl_v", ["fc2.weight", "fc3.weight"]),
+        ("sl_v_ae", ["fc2.weight", "fc3.weight"]),
+        ("ae", []),
+    ],
 )
 def test_l2_is_half_sum_of_squares_of_trained_weights(variant, heads):
     modules, decoder = tiny()
@@ -116,8 +134,7 @@ def test_l2_modules_override():
 
 @pytest.mark.parametrize(
     "variant,untouched",
-    [("sl", {"fc3", "decoder"}), ("sl_v", {"decoder"}), ("sl_v_ae", set()),
-     ("ae", {"fc2", "fc3"})],
+    [("sl", {"fc3", "decoder"}), ("sl_v", {"decoder"}), ("sl_v_ae", set()), ("ae", {"fc2", "fc3"})],
 )
 def test_gradients_reach_exactly_the_trained_layers(variant, untouched):
     modules, decoder = tiny()
@@ -126,9 +143,13 @@ def test_gradients_reach_exactly_the_trained_layers(variant, untouched):
     out = make_loss(modules, decoder, variant)(td)
     sum(v for k, v in out.items() if k.startswith("loss_")).backward()
     layers = {
-        "conv1": modules.network.trunk.conv1, "conv2": modules.network.trunk.conv2,
-        "conv3": modules.network.trunk.conv3, "fc1": modules.network.trunk.fc1,
-        "fc2": modules.network.fc2, "fc3": modules.network.fc3, "decoder": decoder,
+        "conv1": modules.network.trunk.conv1,
+        "conv2": modules.network.trunk.conv2,
+        "conv3": modules.network.trunk.conv3,
+        "fc1": modules.network.trunk.fc1,
+        "fc2": modules.network.fc2,
+        "fc3": modules.network.fc3,
+        "decoder": decoder,
     }
     for name, layer in layers.items():
         grads = [p.grad for p in layer.parameters()]
@@ -174,16 +195,23 @@ def test_set_keys_and_in_keys():
 def test_bad_arguments():
     modules, decoder = tiny()
     with pytest.raises(ValueError, match="at least one"):
-        SAEVLoss(modules.actor, modules.critic, decoder, supervised=False, value=False,
-                 reconstruction=False)
+        SAEVLoss(
+            modules.actor,
+            modules.critic,
+            decoder,
+            supervised=False,
+            value=False,
+            reconstruction=False,
+        )
     with pytest.raises(ValueError, match="decoder"):
         SAEVLoss(modules.actor, modules.critic, None)
     with pytest.raises(ValueError, match="critic_network"):
         SAEVLoss(modules.actor, None, decoder)
 
 
-@pytest.mark.parametrize("size,kernel,stride", [(88, 8, 4), (22, 4, 2), (11, 3, 1), (84, 8, 4),
-                                                (21, 4, 2), (10, 2, 4)])
+@pytest.mark.parametrize(
+    "size,kernel,stride", [(88, 8, 4), (22, 4, 2), (11, 3, 1), (84, 8, 4), (21, 4, 2), (10, 2, 4)]
+)
 def test_transposed_conv_is_the_adjoint_of_the_same_conv(size, kernel, stride):
     """TF's SAME conv2d_transpose is the gradient of the SAME conv: <Cx, y> = <x, C^T y>."""
     torch.manual_seed(0)

@@ -22,8 +22,11 @@ def checkpoint(num_actions=3, input_size=SIZE, value_trained=True, policy_traine
         "game": "MsPacman",
         "num_actions": num_actions,
         "input_size": input_size,
-        "pretrain": {"name": "SL+V", "value_trained": value_trained,
-                     "policy_trained": policy_trained},
+        "pretrain": {
+            "name": "SL+V",
+            "value_trained": value_trained,
+            "policy_trained": policy_trained,
+        },
     }
 
 
@@ -41,8 +44,11 @@ def assert_layers(network, before, ckpt, copied):
 
 @pytest.mark.parametrize(
     "mode,value_trained,copied",
-    [("all", True, LAYER_NAMES), ("no_fc", True, ("conv1", "conv2", "conv3", "fc1")),
-     ("no_fc", False, ("conv1", "conv2", "conv3", "fc1"))],
+    [
+        ("all", True, LAYER_NAMES),
+        ("no_fc", True, ("conv1", "conv2", "conv3", "fc1")),
+        ("no_fc", False, ("conv1", "conv2", "conv3", "fc1")),
+    ],
 )
 def test_copies_exactly_the_named_layers(mode, value_trained, copied):
     torch.manual_seed(0)
@@ -104,7 +110,10 @@ def test_other_network_and_mode_errors():
     with pytest.raises(TransferError, match="no 'network'"):
         load_pretrained(target, {"model": {}})
     with pytest.raises(TransferError, match="layer conv2: checkpoint has no 'trunk.conv2.weight'"):
-        load_pretrained(target, {"network": {k: v for k, v in checkpoint()["network"].items()
-                                             if "conv2" not in k}}, "no_fc")
+        load_pretrained(
+            target,
+            {"network": {k: v for k, v in checkpoint()["network"].items() if "conv2" not in k}},
+            "no_fc",
+        )
     with pytest.raises(ValueError, match="unknown transfer mode 'fc'"):
         load_pretrained(target, checkpoint(), "fc")

@@ -18,8 +18,9 @@ import hydra
 from omegaconf import DictConfig
 
 from torchrl_saev.recording.keys import KeySource
+from torchrl_saev.recording.memory import RecordedEpisode
 from torchrl_saev.recording.session import RecordingSession
-from torchrl_saev.recording.writer import DemoWriter, WrittenEpisode
+from torchrl_saev.recording.writer import MIN_STATES, DemoWriter, WrittenEpisode
 
 logger = logging.getLogger("torchrl_saev.record")
 
@@ -52,11 +53,13 @@ def record(cfg: DictConfig, keys: KeySource | None = None) -> list[WrittenEpisod
             for k in range(cfg.episodes):
                 title = f"Episode {k + 1}/{cfg.episodes}"
                 episode = session.play_episode(seed=cfg.seed + k, title=title)
-                if episode.size == 0:
-                    logger.info("%s: quit before playing; nothing written", title)
+                if episode.size < MIN_STATES:
+                    logger.info(
+                        "%s: quit after %d frames; nothing written", title, episode.total_steps
+                    )
                     break
                 written.append(writer.write(episode, log_file=log_path.name))
-                _log_episode(title, episode, written[-1])
+                _log_episode(title, episode, written[-1], writer.db_path)
                 if session.quit:
                     break
     finally:
@@ -64,9 +67,9 @@ def record(cfg: DictConfig, keys: KeySource | None = None) -> list[WrittenEpisod
     return written
 
 
-def _log_episode(title, episode, out: WrittenEpisode) -> None:
+def _log_episode(title: str, episode: RecordedEpisode, out: WrittenEpisode, db: Path) -> None:
     how = "quit, last state marked terminal" if episode.quit else "complete"
-    logger.info("%s (%s): id %d in %s", title, how, out.id, out.pkl.parent.parents[2] / "demo.db")
+    logger.info("%s (%s): id %d in %s", title, how, out.id, db)
     logger.info("Duration: %s", episode.end_time - episode.start_time)
     logger.info("Total steps: %d", episode.total_steps)
     logger.info("Total reward: %s", out.total_reward)

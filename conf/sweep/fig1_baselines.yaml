@@ -8,4 +8,7 @@ hydra:
     params:
       algo: a3c,a3ctb,a3c_sil,a3ctb_sil
       pretrain: none
+      # without pre-training D starts empty (exp/mspacman.yaml turns load_demos on); "++"
+      # because a3c/a3ctb have no SIL options to override
+      ++algo.sil.load_demos: "false"
       seed: 0,1,2

@@ -68,9 +68,7 @@ def _stamp(path: Path) -> list[int] | None:
     return [stat.st_size, stat.st_mtime_ns]
 
 
-def cache_key(
-    game: str, db: Path, selected: Sequence[tuple[DemoRecord, EpisodeFiles]]
-) -> str:
+def cache_key(game: str, db: Path, selected: Sequence[tuple[DemoRecord, EpisodeFiles]]) -> str:
     """Hash of everything the decoded rows depend on."""
     content = {
         "version": FORMAT_VERSION,
@@ -95,28 +93,31 @@ def load_cached(folder: Path) -> CachedDemos | None:
     if not meta_path.is_file():
         return None
     meta = json.loads(meta_path.read_text())
-    data = TensorDict.load_memmap(folder) if meta["episodes"] else TensorDict()
     return CachedDemos(
-        data=data,
+        data=TensorDict.load_memmap(folder),
         episodes=[DemoEpisode(**e) for e in meta["episodes"]],
         skipped=[Skipped(**s) for s in meta["skipped"]],
     )
 
 
-def build_cache(folder: Path, write: Callable[[Path], CachedDemos]) -> CachedDemos:
+Writer = Callable[[Path], tuple[list[DemoEpisode], list[Skipped]]]
+
+
+def build_cache(folder: Path, write: Writer) -> CachedDemos:
     """Runs ``write(temp_folder)`` then renames the temp folder to ``folder``.
 
-    ``write`` memory-maps the rows into the temp folder and returns what it
-    wrote; this adds ``demos.json`` and publishes the folder. If another
-    process published the same key first, its (identical) cache is used.
+    ``write`` memory-maps the rows into the temp folder and returns the
+    episodes it wrote and those it skipped; this adds ``demos.json`` and
+    publishes the folder. If another process published the same key first,
+    its (identical) cache is used.
     """
     folder.parent.mkdir(parents=True, exist_ok=True)
     tmp = Path(tempfile.mkdtemp(prefix=f".{folder.name}.", dir=folder.parent))
     try:
-        built = write(tmp)
+        episodes, skipped = write(tmp)
         meta = {
-            "episodes": [dataclasses.asdict(e) for e in built.episodes],
-            "skipped": [dataclasses.asdict(s) for s in built.skipped],
+            "episodes": [dataclasses.asdict(e) for e in episodes],
+            "skipped": [dataclasses.asdict(s) for s in skipped],
         }
         (tmp / _META).write_text(json.dumps(meta, indent=1))
         try:

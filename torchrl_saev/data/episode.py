@@ -121,7 +121,9 @@ def read_images(path: Path) -> np.ndarray:
     return images
 
 
-def read_episode(files: EpisodeFiles, record: DemoRecord, game: str) -> tuple[EpisodeMemory, np.ndarray]:
+def read_episode(
+    files: EpisodeFiles, record: DemoRecord, game: str
+) -> tuple[EpisodeMemory, np.ndarray]:
     """Memory and images of ``record``, checked against each other and ``demo.db``.
 
     Raises:

@@ -13,6 +13,7 @@ from __future__ import annotations
 
 import os
 import sqlite3
+from collections.abc import Iterable
 from dataclasses import dataclass
 from pathlib import Path
 
@@ -59,7 +60,7 @@ class DemoRecord:
     duration: str
 
     def relative_folder(self) -> str:
-        """The data folder relative to the game folder, as a URL path: ``data/<host>/<datetime>``."""
+        """The data folder relative to the game folder: ``data/<host>/<datetime>``."""
         return f"data/{self.host}/{self.datetime}"
 
     def relative_files(self) -> tuple[str, str]:
@@ -117,3 +118,21 @@ def read_demo_db(path: str | os.PathLike, game: str | None = None) -> list[DemoR
                     f"{path}: id {record.id} is an episode of {record.env_id}, expected {expected}"
                 )
     return records
+
+
+def select_records(
+    records: list[DemoRecord], episodes: Iterable[int] | None, db: Path
+) -> list[DemoRecord]:
+    """The rows with ids in ``episodes`` (all rows for None), by id.
+
+    Raises:
+        DemoDataError: an id that ``db`` does not list.
+    """
+    if episodes is None:
+        return records
+    by_id = {r.id: r for r in records}
+    wanted = sorted({int(i) for i in episodes})
+    unknown = [i for i in wanted if i not in by_id]
+    if unknown:
+        raise DemoDataError(f"{db}: no episode with id {unknown}; it lists ids {sorted(by_id)}")
+    return [by_id[i] for i in wanted]

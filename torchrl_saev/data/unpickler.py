@@ -70,8 +70,7 @@ def safe_load_pickle(path: str | os.PathLike) -> Any:
         >>> import pickle, tempfile, numpy as np
         >>> from pathlib import Path
         >>> path = Path(tempfile.mkdtemp()) / "memory.pkl"
-        >>> path.write_bytes(pickle.dumps({"actions": np.arange(3, dtype=np.uint8)}))
-        155
+        >>> _ = path.write_bytes(pickle.dumps({"actions": np.arange(3, dtype=np.uint8)}))
         >>> safe_load_pickle(path)["actions"]
         array([0, 1, 2], dtype=uint8)
     """

@@ -24,7 +24,7 @@ import gymnasium as gym
 import numpy as np
 import torch
 from gymnasium.vector import AutoresetMode, SyncVectorEnv
-from torchrl.data import Categorical, Composite, Unbounded
+from torchrl.data import Categorical, Unbounded
 from torchrl.envs import EnvBase, GymWrapper, default_info_dict_reader
 
 from torchrl_saev.envs.frames import observe, resize_to_input
@@ -88,7 +88,9 @@ class AtariFrames(gym.Wrapper):
             {"pixels": gym.spaces.Box(0, 255, self._stack.shape, dtype=np.uint8)}
         )
 
-    def reset(self, *, seed: int | None = None, options: dict | None = None):
+    def reset(
+        self, *, seed: int | None = None, options: dict | None = None
+    ) -> tuple[dict[str, np.ndarray], dict[str, np.ndarray]]:
         if seed is not None:
             self._rng = np.random.default_rng(seed)
             self.env.reset(seed=seed)  # re-seeds the ALE and reloads the ROM
@@ -107,7 +109,9 @@ class AtariFrames(gym.Wrapper):
         self._stack = np.repeat(frame[None], self._frame_stack, axis=0)
         return {"pixels": self._stack}, self._info(game_over=False)
 
-    def step(self, action):
+    def step(
+        self, action: int | np.integer
+    ) -> tuple[dict[str, np.ndarray], float, bool, bool, dict[str, np.ndarray]]:
         index = int(action)
         if not 0 <= index < len(self._actions):
             raise ValueError(
@@ -292,8 +296,10 @@ def make_vector_atari_env(
     which is what TorchRL collectors send.
 
     Why a gymnasium ``SyncVectorEnv`` under one ``GymWrapper`` and not a TorchRL
-    ``SerialEnv`` of :func:`make_atari_env`: with 8 MsPacman envs it ran ~1,530 env
-    steps/s against ~700 for ``SerialEnv`` (which pays TorchRL's tensordict work per env).
+    ``SerialEnv`` of :func:`make_atari_env` (``benchmarks/env_speed.py``, 8 envs, random
+    actions, env steps/s): Pong 1,310 vs 1,090 and MsPacman 380 vs 210 on an idle machine;
+    323 vs 254 and 221 vs 92 under load. ``SerialEnv`` pays TorchRL's tensordict work per
+    env and per partial reset; here TorchRL converts one stacked batch per step.
 
     Args:
         game: as in :func:`make_atari_env`.

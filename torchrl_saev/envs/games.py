@@ -44,7 +44,7 @@ def resolve_game(name: str) -> str:
 
 
 def gym_id(game: str) -> str:
-    """The gymnasium id with no frame skip and no sticky actions, e.g. ``MsPacmanNoFrameskip-v4``."""
+    """The gymnasium id without frame skip or sticky actions (``MsPacmanNoFrameskip-v4``)."""
     return f"{resolve_game(game)}NoFrameskip-v4"
 
 

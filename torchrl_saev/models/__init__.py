@@ -9,4 +9,11 @@ from torchrl_saev.models.a3c import (
     make_a3c_modules,
 )
 
-__all__ = ["LAYER_NAMES", "TRUNK_LAYERS", "A3CModules", "A3CNetwork", "A3CTrunk", "make_a3c_modules"]
+__all__ = [
+    "LAYER_NAMES",
+    "TRUNK_LAYERS",
+    "A3CModules",
+    "A3CNetwork",
+    "A3CTrunk",
+    "make_a3c_modules",
+]

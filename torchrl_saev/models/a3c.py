@@ -13,8 +13,8 @@ from dataclasses import dataclass
 import torch
 from tensordict.nn import TensorDictModule, TensorDictSequential
 from torch import nn
-from torchrl.modules import ActorValueOperator, ProbabilisticActor, ValueOperator
 from torch.distributions import Categorical
+from torchrl.modules import ActorValueOperator, ProbabilisticActor, ValueOperator
 
 from torchrl_saev.models.same_padding import Conv2dSame
 

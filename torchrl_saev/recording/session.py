@@ -125,7 +125,7 @@ class RecordingSession:
 
         memory = EpisodeMemory(lives=info["lives"])
         controls = _Controls(held=set(), paused=True)
-        start = dt.datetime.now()
+        start = None  # the first played frame: the initial pause is not part of the episode
         score = 0.0
         game_over = False
         while not game_over and memory.frames < self.frame_limit:
@@ -134,6 +134,7 @@ class RecordingSession:
             if controls.quit:
                 break
             if not controls.paused:
+                start = start or dt.datetime.now()
                 action = self.keymap.action(controls.held)
                 rgb, reward, terminated, truncated, info = self._env.step(action)
                 score += reward
@@ -146,10 +147,11 @@ class RecordingSession:
                 self._clock.tick(self.fps)
         memory.finish(snapshot)
         self.quit = controls.quit
+        end = dt.datetime.now()
         return memory.episode(
             num_actions=len(self.keymap.meanings),
-            start_time=start,
-            end_time=dt.datetime.now(),
+            start_time=start or end,
+            end_time=end,
             quit=controls.quit,
         )
 

@@ -58,6 +58,8 @@ DEMO_TABLE_SQL = """CREATE TABLE demo_samples
                 demo_speed_hz REAL)"""
 
 DATETIME_FORMAT = "%Y%m%d_%H%M%S"
+#: Readers pair a state with the action stored one row later, so one state is no demonstration.
+MIN_STATES = 2
 
 # PyTables' bookkeeping attributes, as found in the public images files.
 _ROOT_ATTRS = {
@@ -140,8 +142,11 @@ class DemoWriter:
 
     def write(self, episode: RecordedEpisode, *, log_file: str) -> WrittenEpisode:
         """Writes ``episode``'s files and appends its ``demo.db`` row (the next id)."""
-        if episode.size == 0:
-            raise ValueError("episode has no states: play at least one frame before writing")
+        if episode.size < MIN_STATES:
+            raise ValueError(
+                f"episode has {episode.size} states, need at least {MIN_STATES}: a state's "
+                "action is read from the next one"
+            )
         stamp, folder = self._new_episode_folder(episode.start_time)
         images = folder / f"{self.env_id}-images.h5.gz"
         pkl = folder / f"{self.env_id}.pkl"

@@ -116,9 +116,13 @@ class FrameStackStorage(LazyTensorStorage):
         return index
 
     def get(self, index) -> TensorDictBase:
+        if not self.initialized:
+            raise RuntimeError("FrameStackStorage.get: nothing has been written yet")
         index = self._as_index_tensor(index)
-        data = super().get(index)
-        frames = self._storage.get(FRAME_KEY)[self.stack_index(index)]
-        data = data.exclude(FRAME_KEY, STACK_OFFSET_KEY)
-        data.set(self.pixels_key, frames)
+        data = self._storage.exclude(FRAME_KEY, STACK_OFFSET_KEY)[index]
+        frames = self._storage.get(FRAME_KEY)
+        source = self.stack_index(index)
+        # index_select on flat rows is ~3x faster than advanced indexing of uint8 frames
+        stacks = frames.flatten(1).index_select(0, source.reshape(-1))
+        data.set(self.pixels_key, stacks.view(*source.shape, *frames.shape[1:]))
         return data

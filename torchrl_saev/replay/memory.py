@@ -342,7 +342,9 @@ class SILMemory:
                 their (new) priority.
         """
         if not self.prioritized:
-            raise RuntimeError("SILMemory.update_priority needs a memory built with prioritized=True")
+            raise RuntimeError(
+                "SILMemory.update_priority needs a memory built with prioritized=True"
+            )
         index = torch.as_tensor(index, device="cpu").reshape(-1).long()
         priority = torch.as_tensor(priority, device="cpu").detach().reshape(-1).float()
         if priority.numel() != index.numel():

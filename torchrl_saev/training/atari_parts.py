@@ -70,9 +70,7 @@ def value_transform(cfg: DictConfig):
 
 def build_modules(cfg: DictConfig) -> A3CModules:
     num_actions = len(minimal_action_set(resolve_game(cfg.game)))
-    return make_a3c_modules(
-        num_actions, cfg.env.input_size, cfg.env.frame_stack, device=cfg.device
-    )
+    return make_a3c_modules(num_actions, cfg.env.input_size, cfg.env.frame_stack, device=cfg.device)
 
 
 def build_sil(cfg: DictConfig, modules: A3CModules, network: GlobalNetwork) -> SILLearner:

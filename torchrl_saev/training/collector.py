@@ -72,6 +72,8 @@ def make_collector(
         storing_device="cpu",
         env_device="cpu",
         num_sub_threads=1,
+        # our policies need no env-side transforms (no recurrent state)
+        auto_register_policy_transforms=False,
     )
     collector.set_seed(seed)
     return collector

@@ -70,7 +70,9 @@ class RunDir:
             return
 
         def write(f):
-            lines = [",".join(SCORES_HEADER)] + [",".join(r[k] for k in SCORES_HEADER) for r in kept]
+            lines = [",".join(SCORES_HEADER)] + [
+                ",".join(r[k] for k in SCORES_HEADER) for r in kept
+            ]
             f.write(("\n".join(lines) + "\n").encode())
 
         atomic_write(self.scores, write)

@@ -43,7 +43,8 @@ def testing_score(
             over = last[game_over_key].reshape(-1)
             if over.any():
                 finished.extend(last[score_key].reshape(-1)[over].tolist())
+    played = rounds * env.batch_size.numel()
     if finished:
-        return TestingScore(sum(finished) / len(finished), len(finished), rounds * env.batch_size.numel())
+        return TestingScore(sum(finished) / len(finished), len(finished), played)
     partial = last[score_key].reshape(-1).float().mean().item() if last is not None else 0.0
-    return TestingScore(partial, 0, rounds * env.batch_size.numel())
+    return TestingScore(partial, 0, played)

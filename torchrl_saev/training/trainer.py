@@ -1,4 +1,4 @@
-"""The training loop: asynchronous actors, the A3C learner, the SIL learner, testing, checkpoints."""
+"""The training loop: asynchronous actors, A3C and SIL learners, testing, checkpoints."""
 
 from __future__ import annotations
 
@@ -195,8 +195,12 @@ class Trainer:
         if sil is not None and cfg.algo.sil.mode == "async":
             sil.start()
         bar = tqdm(
-            total=cfg.total_steps, initial=self.step, unit="step", dynamic_ncols=True,
-            mininterval=1.0 if sys.stderr.isatty() else 30.0, desc=f"{cfg.game} {cfg.algo.name}",
+            total=cfg.total_steps,
+            initial=self.step,
+            unit="step",
+            dynamic_ncols=True,
+            mininterval=1.0 if sys.stderr.isatty() else 30.0,
+            desc=f"{cfg.game} {cfg.algo.name}",
         )
         next_log, window_start, window_steps = self.step, time.time(), 0
         try:
