@@ -26,8 +26,8 @@ from torchrl_saev.data import (
     read_demo_db,
     safe_load_pickle,
 )
+from torchrl_saev.demos import ALL, parse_episodes
 from torchrl_saev.demos import main as demos_main
-from torchrl_saev.demos import parse_episodes
 from torchrl_saev.envs.frames import resize_to_input
 from torchrl_saev.envs.games import minimal_action_set
 from torchrl_saev.functional import paper_value_transform
@@ -414,7 +414,7 @@ def test_safe_load_reads_plain_values_and_arrays(tmp_path):
 
 def test_parse_episodes():
     assert parse_episodes("1-6,8") == [1, 2, 3, 4, 5, 6, 8]
-    assert parse_episodes("all") is None
+    assert parse_episodes("all") == ALL
 
 
 def test_stats_json(demo_root, demo_cache, capsys):

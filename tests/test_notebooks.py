@@ -99,8 +99,9 @@ def test_results_notebook_draws_a_synthetic_sweep(tmp_path: Path) -> None:
         tmp_path,
     )
     text = text_of(notebook)
-    # A3C at step 10: mean of -11 and -15 = -13, population std 2; reaches -12 at step 10 in 1/2
-    assert "| A3C | 2 | -13.0 ± 2.0 | -13.0 ± 2.0 | 10 | -17.5 ± 0.5 | 10 ± 0 (1/2) |" in text
+    # A3C at 10: mean(-11, -15) = -13, population std 2; AUC per seed (-21-11)/2 = -16 and
+    # (-19-15)/2 = -17; only seed 0 reaches -12 (at step 10)
+    assert "| A3C | 2 | -13.0 ± 2.0 | -13.0 ± 2.0 | 10 | -16.5 ± 0.5 | 10 ± 0 (1/2) |" in text
     assert "| [SL] | 1 | 5.0 ± 0.0 |" in text
     assert "Pong       A3C                seeds [0, 1], up to step 10" in text
     # every method, then Figure 1 (A3C) and Figure 2 ([SL]); the baseline is in neither

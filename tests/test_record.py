@@ -243,7 +243,8 @@ def test_demos_loader_reads_the_recording(recorded, tmp_path):
 def test_demos_stats_counts_the_recording(recorded, tmp_path):
     root, _ = recorded
     command = [sys.executable, "-m", "torchrl_saev.demos", "stats", "--root", str(root)]
-    command += ["--episodes", "1-2", "--json", "--cache-dir", str(tmp_path)]
+    # no --episodes: the paper's ids are not all there, so every recorded id is listed
+    command += ["--json", "--cache-dir", str(tmp_path)]
     out = subprocess.run(command, capture_output=True, text=True, timeout=120)
     assert out.returncode == 0, out.stderr
     (row,) = json.loads(out.stdout)["games"]

@@ -24,14 +24,16 @@ from torchrl_saev.data import (
     DownloadError,
     default_root,
 )
-from torchrl_saev.data.layout import DEMO_DB
+from torchrl_saev.data.layout import DEMO_DB, game_folder, read_demo_db
 from torchrl_saev.envs.games import known_games, resolve_game
 
+ALL = "all"
 
-def parse_episodes(text: str) -> list[int] | None:
-    """``"1-6,8"`` -> ``[1, 2, 3, 4, 5, 6, 8]``; ``"all"`` -> None (every id in demo.db)."""
-    if text.strip().lower() == "all":
-        return None
+
+def parse_episodes(text: str) -> list[int] | str:
+    """``"1-6,8"`` -> ``[1, 2, 3, 4, 5, 6, 8]``; ``"all"`` -> :data:`ALL` (every id in demo.db)."""
+    if text.strip().lower() == ALL:
+        return ALL
     ids = []
     for part in text.replace(",", " ").split():
         low, _, high = part.partition("-")
@@ -42,6 +44,17 @@ def parse_episodes(text: str) -> list[int] | None:
                 f"bad episode range {part!r}: expected ids like 1-6,8 or 'all'"
             ) from None
     return ids
+
+
+def default_episodes(root: Path, game: str) -> list[int] | None:
+    """The paper's ids when ``root`` holds all of them (the public data), else every id
+    (``None``), so that a user's own recordings are listed whole."""
+    paper = PAPER_EPISODES.get(game)
+    db = game_folder(root, game) / DEMO_DB
+    if paper is None or not db.is_file():
+        return list(paper) if paper is not None else None
+    ids = {record.id for record in read_demo_db(db, game)}
+    return list(paper) if set(paper) <= ids else None
 
 
 def games_on_disk(root: Path) -> list[str]:
@@ -122,7 +135,10 @@ def stats(args: argparse.Namespace) -> list[dict]:
         raise DemoDataError(f"{root}: no <Game>NoFrameskip_v4/{DEMO_DB} found; try --download")
     rows = []
     for game in games:
-        episodes = args.episodes if args.episodes is not None else PAPER_EPISODES.get(game)
+        if args.episodes is None:
+            episodes = default_episodes(root, game)
+        else:
+            episodes = None if args.episodes == ALL else args.episodes
         # the table lists skipped episodes itself; the loader's warnings would repeat them
         with warnings.catch_warnings():
             warnings.simplefilter("ignore")

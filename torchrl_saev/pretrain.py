@@ -386,9 +386,20 @@ def run_pretraining(cfg: DictConfig) -> Path:
     return cached
 
 
+def resumed_config(cfg: DictConfig) -> DictConfig:
+    """The configuration stored in ``<cfg.resume>/pretrain/last.pt``, to continue that run."""
+    path = Path(cfg.resume) / "pretrain" / "last.pt"
+    if not path.is_file():
+        raise FileNotFoundError(f"resume={cfg.resume}: {path} does not exist")
+    stored = OmegaConf.create(load_checkpoint(path)["config"])
+    stored.resume = str(cfg.resume)
+    stored.run_dir = str(cfg.resume)
+    return stored
+
+
 @hydra.main(config_path="../conf", config_name="config", version_base=None)
 def main(cfg: DictConfig) -> None:
-    print(run_pretraining(cfg))
+    print(run_pretraining(resumed_config(cfg) if cfg.resume else cfg))
 
 
 if __name__ == "__main__":

@@ -1,0 +1,162 @@
+"""Pre-training on the shared MsPacman demonstrations through the function API.
+
+The demonstrations are read from ``$TORCHRL_SAEV_DEMO_ROOT`` (default
+``/work/shared/atari_human_demo``); their decoded memory map goes to a temp folder.
+"""
+
+from __future__ import annotations
+
+import os
+from pathlib import Path
+
+import pytest
+import torch
+from hydra import compose, initialize_config_dir
+
+from torchrl_saev import pretrain as pt
+from torchrl_saev.checkpoint import load_checkpoint
+from torchrl_saev.data import AtariHumanDemos
+from torchrl_saev.functional import paper_value_transform
+from torchrl_saev.models import make_a3c_modules
+from torchrl_saev.transfer import load_pretrained
+
+CONF = str(Path(__file__).resolve().parent.parent / "conf")
+DEMO_ROOT = Path(os.environ.get("TORCHRL_SAEV_DEMO_ROOT", "/work/shared/atari_human_demo"))
+EPISODE = 5  # MsPacman's shortest demonstration: 1,057 states
+
+pytestmark = pytest.mark.skipif(
+    not (DEMO_ROOT / "MsPacmanNoFrameskip_v4" / "demo.db").is_file(),
+    reason=f"no MsPacman demonstrations under {DEMO_ROOT}",
+)
+
+
+@pytest.fixture(autouse=True)
+def one_thread(tmp_path_factory, monkeypatch):
+    torch.set_num_threads(1)
+    monkeypatch.setenv("TORCHRL_SAEV_DEMO_CACHE", str(tmp_path_factory.getbasetemp() / "memmap"))
+
+
+def config(tmp_path, *overrides: str):
+    base = [
+        "game=MsPacman", f"run_dir={tmp_path}/run", f"pretrain.cache_dir={tmp_path}/cache",
+        f"demos.root={DEMO_ROOT}", "demos.download=false", f"demos.episodes=[{EPISODE}]",
+        "logger.backend=csv",
+    ]
+    with initialize_config_dir(config_dir=CONF, version_base=None):
+        return compose(config_name="config", overrides=[*base, *overrides])
+
+
+def test_pretraining_lowers_loss_and_beats_the_majority_action(tmp_path):
+    cfg = config(tmp_path, "pretrain=sl", "pretrain.updates=300")
+    torch.manual_seed(0)
+    data = pt.build_data(cfg)
+    sample = data.train[torch.randperm(len(data.train))[:512]]
+    majority = sample["action"].bincount().max().item() / len(sample)
+    trainer = pt.build_pretrainer(cfg, data.num_actions)
+    before = pt.evaluate(trainer, sample)
+    sampler = pt.make_sampler(data.train, 32)
+    for _ in range(300):
+        pt.update_step(trainer, sampler.sample())
+    after = pt.evaluate(trainer, sample)
+    assert after["loss_supervised"] < 0.8 * before["loss_supervised"]
+    assert after["accuracy"] > majority + 0.02, (after["accuracy"], majority)
+
+
+def test_run_pretraining_checkpoints_caches_and_transfers(tmp_path, monkeypatch):
+    cfg = config(tmp_path, "pretrain=sl_v_ae", "pretrain.updates=4", "pretrain.log_interval=2",
+                 f"pretrain.holdout_episodes=[{EPISODE}]", f"demos.episodes=[4,{EPISODE}]",
+                 "pretrain.eval_interval=2")
+    path = pt.run_pretraining(cfg)
+    assert path.parent == tmp_path / "cache" and path.name.startswith("MsPacman_sl_v_ae_")
+    state = load_checkpoint(path)
+    assert state["update"] == 4 and state["game"] == "MsPacman" and state["num_actions"] == 9
+    assert state["input_size"] == 88
+    assert state["pretrain"]["value_trained"] and state["pretrain"]["policy_trained"]
+    assert state["config"]["pretrain"]["name"] == "sl_v_ae"
+    assert set(state["decoder"]) >= {"fc.weight", "deconv3.bias"}
+    # the run's own checkpoint keeps what resuming needs
+    last = load_checkpoint(tmp_path / "run" / "pretrain" / "last.pt")
+    assert last["optimizer"]["state"] and last["update"] == 4
+    scalars = tmp_path / "run" / "pretrain" / "scalars"
+    assert (scalars / "train" / "loss_reconstruction.csv").read_text().count("\n") == 2
+    assert (scalars / "holdout" / "accuracy.csv").is_file()
+    # a second run of the same configuration reuses the cache without training
+    monkeypatch.setattr(pt, "pretrain", lambda cfg: pytest.fail("pre-trained again"))
+    assert pt.run_pretraining(cfg) == path
+    modules = make_a3c_modules(9)
+    assert load_pretrained(modules, path, "all") == ["conv1", "conv2", "conv3", "fc1", "fc2",
+                                                      "fc3"]
+    assert torch.equal(modules.network.fc3.weight, state["network"]["fc3.weight"])
+
+
+def test_interrupted_run_resumes_to_the_same_weights(tmp_path, monkeypatch):
+    overrides = ("pretrain=sl_v", "pretrain.updates=6", "pretrain.checkpoint_interval=3")
+    straight = load_checkpoint(pt.pretrain(config(tmp_path / "a", *overrides)))
+    cfg = config(tmp_path / "b", *overrides)
+    calls = {"n": 0}
+    real_step = pt.update_step
+
+    def crash_at_five(trainer, batch):
+        calls["n"] += 1
+        if calls["n"] == 5:
+            raise KeyboardInterrupt
+        return real_step(trainer, batch)
+
+    monkeypatch.setattr(pt, "update_step", crash_at_five)
+    with pytest.raises(KeyboardInterrupt):
+        pt.pretrain(cfg)
+    assert load_checkpoint(pt.progress_path(cfg))["update"] == 3
+    monkeypatch.setattr(pt, "update_step", real_step)
+    resumed = load_checkpoint(pt.pretrain(cfg))
+    assert resumed["update"] == 6
+    for key, value in straight["network"].items():
+        assert torch.equal(value, resumed["network"][key]), key
+    # another configuration must not continue this run's checkpoint
+    with pytest.raises(ValueError, match="another pre-training configuration"):
+        pt.pretrain(config(tmp_path / "b", *overrides, "pretrain.lr=1e-3"))
+
+
+def test_cache_key_covers_what_changes_the_weights(tmp_path):
+    name = pt.cache_path(config(tmp_path, "pretrain=sl_v")).name
+    same = ["pretrain.log_interval=7", "pretrain.eval_interval=9", "pretrain.checkpoint_interval=5",
+            f"pretrain.cache_dir={tmp_path}/other", "run_dir=/elsewhere"]
+    for override in same:
+        assert pt.cache_path(config(tmp_path, "pretrain=sl_v", override)).name == name, override
+    other = ["seed=1", "pretrain.value_weight=0.5", "demos.episodes=[4]", "algo=a3c",
+             "env.input_size=84", "pretrain.holdout_episodes=[5]", "loss.gamma=0.9"]
+    for override in other:
+        assert pt.cache_path(config(tmp_path, "pretrain=sl_v", override)).name != name, override
+    # [SL] does not train the value head, so the learner's return space does not matter
+    assert (pt.cache_path(config(tmp_path, "pretrain=sl", "algo=a3c"))
+            == pt.cache_path(config(tmp_path, "pretrain=sl")))
+
+
+def test_returns_are_in_the_learners_space(tmp_path):
+    demos = AtariHumanDemos("MsPacman", root=DEMO_ROOT, episodes=[EPISODE])
+    rows = demos.data
+    h = paper_value_transform()
+    tb = pt.demo_returns(demos, config(tmp_path, "pretrain=sl_v", "algo=a3ctb"))
+    clipped = pt.demo_returns(demos, config(tmp_path, "pretrain=sl_v", "algo=a3c"))
+    # consecutive decision rows inside one life: the backup of each space
+    t = ((rows["mask"][:-1] & rows["mask"][1:]) & ~rows["terminated"][:-1, 0]).nonzero()[:, 0]
+    reward = rows["reward"][t]
+    assert reward.abs().max() > 1  # raw MsPacman points, so clipping matters
+    torch.testing.assert_close(h.inverse(tb[t]), reward + 0.99 * h.inverse(tb[t + 1]),
+                               rtol=1e-4, atol=1e-3)
+    torch.testing.assert_close(clipped[t], reward.sign() + 0.99 * clipped[t + 1])
+
+
+def test_checkpoint_option_and_config_errors(tmp_path):
+    given = tmp_path / "given.pt"
+    given.write_bytes(b"")
+    assert pt.run_pretraining(config(tmp_path, "pretrain=sl", f"pretrain.checkpoint={given}")) \
+        == given
+    with pytest.raises(FileNotFoundError, match="missing.pt"):
+        pt.run_pretraining(config(tmp_path, "pretrain=sl",
+                                  f"pretrain.checkpoint={tmp_path}/missing.pt"))
+    with pytest.raises(ValueError, match="pretrain=none"):
+        pt.pretrain(config(tmp_path, "pretrain=none"))
+    with pytest.raises(ValueError, match=r"holdout_episodes \[3\] are not among"):
+        pt.build_data(config(tmp_path, "pretrain=sl", "pretrain.holdout_episodes=[3]"))
+    with pytest.raises(ValueError, match="leaves no episode"):
+        pt.build_data(config(tmp_path, "pretrain=sl", f"pretrain.holdout_episodes=[{EPISODE}]"))
