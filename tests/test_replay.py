@@ -355,3 +355,19 @@ def test_sampling_while_adding_from_another_thread():
     thread.join()
     assert not errors
     assert np.isclose(memory.demo_fraction, 0.0)
+
+
+def test_human_demonstrations_match_the_loaders_stacks_and_returns(demo_root, tmp_path):
+    from torchrl_saev.data import AtariHumanDemos
+
+    demos = AtariHumanDemos("MsPacman", root=demo_root, episodes=[1], cache_dir=tmp_path)
+    transform = paper_value_transform()
+    memory = SILMemory(5000, value_transform=transform)
+    decisions = demos.data["mask"].nonzero()[:, 0]
+    assert memory.add_demonstrations(demos.data, input_size=88) == len(decisions) < len(demos)
+    stored = memory.storage.get(torch.arange(len(decisions)))
+    assert torch.equal(stored["pixels"], demos.frame_stacks(decisions, input_size=88))
+    expected = demos.returns(gamma=0.99, value_transform=transform)[decisions]
+    assert torch.allclose(stored["return"], expected, atol=1e-5)
+    assert torch.equal(stored["action"], demos.data["action"][decisions])
+    assert memory.demo_fraction == 1.0

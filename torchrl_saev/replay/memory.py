@@ -282,10 +282,14 @@ class SILMemory:
 
         Args:
             demos: rows of single ``uint8 [N, 84, 84]`` frames with ``action``,
-                ``reward``, ``terminated`` and optionally ``episode`` (the source
-                episode id; rows of one episode are consecutive). Each episode
-                is added with :meth:`add_episode` (``is_demo=True``), so returns
-                and stacks restart at every terminal step and at episode changes.
+                ``reward`` and ``terminated``, optionally ``episode`` (the source
+                episode id; rows of one episode are consecutive) and ``mask``
+                (the ``data`` of :class:`~torchrl_saev.data.AtariHumanDemos`).
+                Only ``mask``-ed rows, the player's decisions, enter the memory:
+                the others (reset fill copies, the frame after a life loss) have
+                no action to imitate. Each episode is added with
+                :meth:`add_episode` (``is_demo=True``), so returns and stacks
+                restart at every terminal step and at episode changes.
             input_size: network input size; frames are area-resized to it with
                 :func:`~torchrl_saev.envs.frames.resize_to_input`.
         """
@@ -293,6 +297,13 @@ class SILMemory:
             raise ValueError(
                 f"SILMemory.add_demonstrations expects rows [N], got {tuple(demos.batch_size)}"
             )
+        mask = demos.get("mask", None)
+        if mask is not None:
+            # the dropped rows sit after a terminal or before a segment's first decision,
+            # so the kept rows' stacks and returns are those of the full rows
+            demos = demos[mask.reshape(-1).bool()]
+        if demos.numel() == 0:
+            return 0
         episode = demos.get("episode", None)
         ends = torch.zeros(demos.shape[0], dtype=torch.bool)
         ends[-1] = True
