@@ -25,11 +25,14 @@ from pathlib import Path
 
 import torch
 from hydra import compose, initialize_config_dir
-from tensordict import TensorDict
 from torchrl.envs.utils import ExplorationType, set_exploration_type
 
 from torchrl_saev import pretrain as pt
+from torchrl_saev.checkpoint import load_checkpoint
+from torchrl_saev.data import AtariHumanDemos
 from torchrl_saev.envs import make_atari_env
+from torchrl_saev.models import make_a3c_modules
+from torchrl_saev.objectives.saev import SAEVLoss
 
 CONF = str(Path(__file__).resolve().parent.parent / "conf")
 VARIANTS = ("sl", "sl_v", "sl_v_ae", "ae")
@@ -120,8 +123,6 @@ def main() -> None:
         result["train_states"] = len(data.train)
         sampler = pt.make_sampler(data.train, 32)
         result["stack_ms"] = {"precomputed_gather": 1000 / rate(sampler.sample, 2.0)}
-        from torchrl_saev.data import AtariHumanDemos
-
         demos = AtariHumanDemos("MsPacman", root=args.demo_root, episodes=pt.demo_episodes(cfg))
         rows = len(demos.data)
         result["stack_ms"]["per_minibatch_frame_stacks"] = 1000 / rate(
@@ -137,13 +138,13 @@ def main() -> None:
         for variant in ("sl", "sl_v_ae"):
             vcfg = config(variant, tmp, args.updates, args.demo_root)
             start = time.perf_counter()
-            state = torch.load(pt.run_pretraining(vcfg), weights_only=True)
+            state = load_checkpoint(pt.run_pretraining(vcfg))
             seconds = time.perf_counter() - start
-            modules = pt.make_a3c_modules(state["num_actions"])
+            modules = make_a3c_modules(state["num_actions"])
             modules.network.load_state_dict(state["network"])
-            batch = TensorDict({k: v for k, v in data.train[:2048].items()}, [2048])
-            accuracy = pt.evaluate(pt.Pretrainer(modules, None, pt.SAEVLoss(
-                modules.actor, reconstruction=False, value=False), None), batch)["accuracy"]
+            supervised = SAEVLoss(modules.actor, value=False, reconstruction=False)
+            accuracy = pt.evaluate(pt.Pretrainer(modules, None, supervised, None),
+                                   data.train[:2048])["accuracy"]
             scores = play(modules.actor, args.games, seed=0)
             result["testing_score"][variant] = {
                 "pretrain_seconds": seconds, "train_accuracy_first_2048": accuracy,

@@ -47,19 +47,24 @@ def config(tmp_path, *overrides: str):
 
 
 def test_pretraining_lowers_loss_and_beats_the_majority_action(tmp_path):
+    """300 updates of 32 at 88x88 on 256 real states (~37 passes): the network fits them.
+
+    On the whole episode, 300 updates only learn the action frequencies (NOOP is
+    about 2/3 of MsPacman's human actions), hence the small training set.
+    """
     cfg = config(tmp_path, "pretrain=sl", "pretrain.updates=300")
     torch.manual_seed(0)
     data = pt.build_data(cfg)
-    sample = data.train[torch.randperm(len(data.train))[:512]]
-    majority = sample["action"].bincount().max().item() / len(sample)
+    train = data.train[torch.randperm(len(data.train))[:256]]
+    majority = train["action"].bincount().max().item() / len(train)
     trainer = pt.build_pretrainer(cfg, data.num_actions)
-    before = pt.evaluate(trainer, sample)
-    sampler = pt.make_sampler(data.train, 32)
+    before = pt.evaluate(trainer, train)
+    sampler = pt.make_sampler(train, 32)
     for _ in range(300):
         pt.update_step(trainer, sampler.sample())
-    after = pt.evaluate(trainer, sample)
-    assert after["loss_supervised"] < 0.8 * before["loss_supervised"]
-    assert after["accuracy"] > majority + 0.02, (after["accuracy"], majority)
+    after = pt.evaluate(trainer, train)
+    assert after["loss_supervised"] < 0.5 * before["loss_supervised"]
+    assert after["accuracy"] > majority + 0.1, (after["accuracy"], majority)
 
 
 def test_run_pretraining_checkpoints_caches_and_transfers(tmp_path, monkeypatch):

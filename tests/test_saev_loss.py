@@ -228,7 +228,7 @@ def test_transposed_conv_is_the_adjoint_of_the_same_conv(size, kernel, stride):
 @pytest.mark.parametrize("size", [88, 84])
 def test_decoder_output_matches_input(size):
     decoder = A3CDecoder(input_size=size)
-    assert decoder(torch.zeros(2, 3, 512)).shape == (2, 3, 4, size, size)
+    assert decoder(torch.zeros(1, 2, 512)).shape == (1, 2, 4, size, size)
     assert decoder.fc.out_features == 64 * 11 * 11
 
 

@@ -26,15 +26,21 @@ log = logging.getLogger("torchrl_saev.train")
 CONF_DIR = str(Path(__file__).resolve().parent.parent / "conf")
 
 
+def _is_leaf(cfg: DictConfig, key: str) -> bool:
+    node = OmegaConf.select(cfg, key, default=None)
+    return node is not None and not OmegaConf.is_config(node)
+
+
 def resumed_config(cfg: DictConfig, overrides: list[str]) -> DictConfig:
-    """The stored config of ``cfg.resume``, with the command line's plain ``key=value``
-    overrides (e.g. a larger ``total_steps``) applied on top."""
+    """The stored config of ``cfg.resume``, with the command line's ``key=value``
+    overrides of its values (e.g. a larger ``total_steps``) applied on top; group
+    choices (``algo=...``) are those of the stored run."""
     stored_path = RunDir(cfg.resume).config
     if not stored_path.is_file():
         raise FileNotFoundError(f"resume={cfg.resume}: {stored_path} does not exist")
     stored = OmegaConf.load(stored_path)
-    plain = [o for o in overrides if "=" in o and not o.startswith(("+", "~", "resume="))]
-    leaves = [o for o in plain if OmegaConf.select(stored, o.split("=", 1)[0]) is not None]
+    plain = [o.lstrip("+") for o in overrides if "=" in o and not o.startswith(("~", "resume="))]
+    leaves = [o for o in plain if _is_leaf(stored, o.split("=", 1)[0])]
     merged = OmegaConf.merge(stored, OmegaConf.from_dotlist(leaves))
     with open_dict(merged):
         merged.resume = cfg.resume
@@ -65,7 +71,7 @@ def load_demonstrations(cfg: DictConfig, sil) -> int:
     demos = AtariHumanDemos(
         game, root=cfg.demos.root, download=cfg.demos.download, episodes=list(episodes)
     )
-    added = sil.memory.add_demonstrations(demos, input_size=cfg.env.input_size)
+    added = sil.memory.add_demonstrations(demos.data, input_size=cfg.env.input_size)
     log.info("loaded %d demonstration transitions into the SIL memory", added)
     return added
 

@@ -444,7 +444,11 @@ class SILMemory:
             )
 
     def save(self, path: str | os.PathLike) -> Path:
-        """Atomically writes the memory to ``path`` (a temp file renamed over it)."""
+        """Atomically writes the memory to ``path`` (a temp file renamed over it).
+
+        Adds and samples wait until the file is written: a full memory is saved
+        without copying it, so it must not change meanwhile.
+        """
         with self._lock:
             state = self._state_dict()
             return atomic_write(path, lambda f: torch.save(state, f))

@@ -25,9 +25,9 @@ class A3CLearner:
 
     def update(self, segment: TensorDictBase) -> TensorDict:
         """One update from a single segment ``[t_max]``; returns the detached losses."""
-        losses = self.loss_module(segment)
-        total = sum(losses[key] for key in A3C_LOSS_KEYS)
-        grad_norm = self.network.apply(total)
+        with self.network.lock:  # no other learner may step while our graph is alive
+            losses = self.loss_module(segment)
+            grad_norm = self.network.apply(sum(losses[key] for key in A3C_LOSS_KEYS))
         out = losses.detach()
         out["grad_norm"] = torch.tensor(grad_norm)
         return out

@@ -2,7 +2,7 @@
 
 from __future__ import annotations
 
-import logging
+import copy
 from dataclasses import dataclass
 
 from omegaconf import DictConfig
@@ -18,8 +18,6 @@ from torchrl_saev.training.global_network import GlobalNetwork
 from torchrl_saev.training.reward_shift import RewardShift
 from torchrl_saev.training.sil_learner import SILLearner
 from torchrl_saev.training.trainer import TrainingParts
-
-log = logging.getLogger(__name__)
 
 
 @dataclass(frozen=True)
@@ -74,10 +72,11 @@ def build_modules(cfg: DictConfig) -> A3CModules:
 
 
 def build_sil(cfg: DictConfig, modules: A3CModules, network: GlobalNetwork) -> SILLearner:
+    """The SIL learner, on its own copy of the network (its thread-specific parameters)."""
     sil = cfg.algo.sil
+    local = copy.deepcopy(modules)
     memory = SILMemory(
         capacity=sil.capacity,
-        frame_shape=(cfg.env.input_size, cfg.env.input_size),
         frame_stack=cfg.env.frame_stack,
         gamma=cfg.loss.gamma,
         value_transform=value_transform(cfg),
@@ -86,8 +85,8 @@ def build_sil(cfg: DictConfig, modules: A3CModules, network: GlobalNetwork) -> S
         beta=sil.beta,
     )
     loss = SILLoss(
-        modules.actor,
-        modules.critic,
+        local.actor,
+        local.critic,
         value_coeff=sil.value_coeff,
         min_count=sil.min_count,
         advantage_clip=sil.advantage_clip,
@@ -99,6 +98,7 @@ def build_sil(cfg: DictConfig, modules: A3CModules, network: GlobalNetwork) -> S
         loss,
         network,
         EpisodeQueue(),
+        list(local.network.parameters()),
         batch_size=sil.batch_size,
         minibatches=sil.minibatches,
         min_size=sil.min_size,

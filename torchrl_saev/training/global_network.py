@@ -1,10 +1,15 @@
 """Asynchronous updates of the one global network by several learners.
 
 The A3C learner and the SIL learner (a thread of its own) both update the same
-parameters through the same RMSProp, as in the paper. Each learner computes its
-gradients with ``torch.autograd.grad`` into private tensors (so two threads never
-accumulate into the same ``.grad``) and applies them under a short lock: clip to
-the global norm, one optimizer step.
+parameters through the same RMSProp, as in the paper. Gradients are computed with
+``torch.autograd.grad`` into private tensors (so two threads never accumulate into
+the same ``.grad``) and applied under the lock: clip to the global norm, one step.
+
+An in-place step invalidates any autograd graph that saved the parameters, so a
+learner either holds the lock from its forward pass to its step (the A3C
+learner: its updates are short) or works on its own copy of the parameters,
+synchronised from the global ones, and only hands in gradients (the SIL learner,
+as the paper's thread-specific parameters: Algorithm 1, line 6).
 """
 
 from __future__ import annotations
@@ -27,12 +32,22 @@ class GlobalNetwork:
         self.params = [p for p in params if p.requires_grad]
         self.optimizer = optimizer
         self.max_grad_norm = max_grad_norm
-        self.lock = threading.Lock()
+        self.lock = threading.RLock()
         self.updates = 0
 
     def apply(self, loss: torch.Tensor) -> float:
-        """Back-propagates ``loss`` and applies one clipped step; returns the gradient norm."""
-        grads = torch.autograd.grad(loss, self.params, allow_unused=True)
+        """Back-propagates ``loss`` (a graph on the global parameters, built under
+        :attr:`lock`) and applies one clipped step; returns the gradient norm."""
+        return self.apply_gradients(torch.autograd.grad(loss, self.params, allow_unused=True))
+
+    def sync_to(self, local_params: list[torch.nn.Parameter]) -> None:
+        """Copies the global parameters into a learner's own copy of them."""
+        with self.lock, torch.no_grad():
+            for local, param in zip(local_params, self.params, strict=True):
+                local.copy_(param)
+
+    def apply_gradients(self, grads: list[torch.Tensor | None]) -> float:
+        """One clipped optimizer step with ``grads`` (aligned with :attr:`params`)."""
         with self.lock:
             for param, grad in zip(self.params, grads, strict=True):
                 param.grad = grad

@@ -26,8 +26,11 @@ class SILLearner:
 
     Args:
         memory: a :class:`~torchrl_saev.replay.SILMemory`.
-        loss_module: a :class:`~torchrl_saev.objectives.SILLoss`.
+        loss_module: a :class:`~torchrl_saev.objectives.SILLoss` on the learner's own
+            copy of the network, whose parameters are ``local_params``.
         network: the shared :class:`GlobalNetwork`.
+        local_params: the copy's parameters, in the order of ``network.params``;
+            synchronised from the global ones before each round.
         episodes: the actors' :class:`EpisodeQueue`.
         batch_size, minibatches, min_size: the paper's M = 4 minibatches of 512
             once D holds 2,048 transitions.
@@ -42,6 +45,7 @@ class SILLearner:
         loss_module: torch.nn.Module,
         network: GlobalNetwork,
         episodes: EpisodeQueue,
+        local_params: list[torch.nn.Parameter],
         *,
         batch_size: int = 512,
         minibatches: int = 4,
@@ -54,6 +58,7 @@ class SILLearner:
         self.loss_module = loss_module
         self.network = network
         self.episodes = episodes
+        self.local_params = local_params
         self.batch_size = batch_size
         self.minibatches = minibatches
         self.min_size = min_size
@@ -90,9 +95,13 @@ class SILLearner:
     def _minibatch(self) -> TensorDict:
         batch = self.memory.sample(self.batch_size).to(self.device)
         losses = self.loss_module(batch)
-        self.network.apply(sum(losses[k] for k in SIL_LOSS_KEYS if k in losses.keys()))
-        if getattr(self.memory, "prioritized", False):
-            self.memory.update_priority(batch["index"], batch["sil_priority"])
+        total = sum(losses[k] for k in SIL_LOSS_KEYS if k in losses.keys())
+        grads = torch.autograd.grad(total, self.local_params, allow_unused=True)
+        self.network.apply_gradients(grads)
+        if self.memory.prioritized:
+            self.memory.update_priority(
+                batch["index"], batch["sil_priority"], generation=batch["index_generation"]
+            )
         self.samples += batch.shape[0]
         self.demo_samples += int(batch["is_demo"].sum())
         return losses.detach()
@@ -102,6 +111,7 @@ class SILLearner:
         self.drain()
         if not self.ready():
             return None
+        self.network.sync_to(self.local_params)
         metrics = torch.stack([self._minibatch() for _ in range(self.minibatches)]).mean()
         self.rounds += 1
         self.last_metrics = metrics
