@@ -2,7 +2,6 @@
 
 from __future__ import annotations
 
-import os
 import re
 from pathlib import Path
 
@@ -12,7 +11,6 @@ from nbclient import NotebookClient
 from nbformat import NotebookNode
 
 NOTEBOOKS = Path(__file__).resolve().parents[1] / "notebooks"
-DEMO_ROOT = Path(os.environ.get("TORCHRL_SAEV_DEMO_ROOT", "/work/shared/atari_human_demo"))
 
 
 def inject_parameters(notebook: NotebookNode, parameters: dict[str, object]) -> None:
@@ -130,11 +128,10 @@ def test_reuse_losses_notebook_runs_with_a_small_budget(tmp_path: Path) -> None:
 
 
 @pytest.mark.slow
-@pytest.mark.skipif(not DEMO_ROOT.is_dir(), reason=f"no demonstrations at {DEMO_ROOT}")
 def test_demonstrations_notebook_on_one_episode_per_game(
-    tmp_path: Path, monkeypatch: pytest.MonkeyPatch
+    tmp_path: Path, monkeypatch: pytest.MonkeyPatch, demo_root: Path
 ) -> None:
-    monkeypatch.setenv("TORCHRL_SAEV_DEMO_ROOT", str(DEMO_ROOT))
+    monkeypatch.setenv("TORCHRL_SAEV_DEMO_ROOT", str(demo_root))
     notebook = run_notebook(
         "01_demonstrations.ipynb",
         {"EPISODES": {"MsPacman": [1], "Pong": [2]}, "CACHE_DIR": str(tmp_path / "cache")},

@@ -183,6 +183,10 @@ def build_data(cfg: DictConfig) -> DemoData:
         return TensorDict({"pixels": torch.as_tensor(pixels), "action": action[idx],
                            "return": returns[idx]}, batch_size=[len(idx)])
 
+    if holdout and not bool((decision & held).any()):
+        raise ValueError(
+            f"pretrain.holdout_episodes {holdout}: none was loaded (skipped: {demos.skipped})"
+        )
     return DemoData(states(decision & ~held), states(decision & held) if holdout else None,
                     num_actions)
 
@@ -197,6 +201,9 @@ def make_sampler(train: TensorDict, batch_size: int) -> ReplayBuffer:
 # -- model and one update ------------------------------------------------------------------
 @dataclass
 class Pretrainer:
+    """The network being pre-trained, its decoder (``None`` without reconstruction), the loss
+    and the Adam optimizer over the network's and the decoder's parameters."""
+
     modules: A3CModules
     decoder: Any
     loss: SAEVLoss

@@ -30,8 +30,9 @@ class ConvTranspose2dSame(nn.ConvTranspose2d):
     that no SAME convolution maps to the input's size raise ``ValueError``.
     """
 
-    def __init__(self, in_channels: int, out_channels: int, kernel: int, stride: int,
-                 output_size: int):
+    def __init__(
+        self, in_channels: int, out_channels: int, kernel: int, stride: int, output_size: int
+    ):
         super().__init__(in_channels, out_channels, kernel, stride=stride)
         self.output_size = output_size
 
