@@ -19,6 +19,7 @@ from __future__ import annotations
 import argparse
 import json
 import os
+import sys
 import tempfile
 import time
 from pathlib import Path
@@ -40,9 +41,15 @@ VARIANTS = ("sl", "sl_v", "sl_v_ae", "ae")
 
 def config(variant: str, run_dir: str, updates: int, demo_root: str):
     overrides = [
-        "game=MsPacman", f"pretrain={variant}", f"pretrain.updates={updates}",
-        f"run_dir={run_dir}", f"pretrain.cache_dir={run_dir}/cache", f"demos.root={demo_root}",
-        "demos.download=false", "logger.backend=", "pretrain.log_interval=100000",
+        "game=MsPacman",
+        f"pretrain={variant}",
+        f"pretrain.updates={updates}",
+        f"run_dir={run_dir}/{variant}",
+        f"pretrain.cache_dir={run_dir}/cache",
+        f"demos.root={demo_root}",
+        "demos.download=false",
+        "logger.backend=",
+        "pretrain.log_interval=100000",
         "pretrain.checkpoint_interval=100000",
     ]
     with initialize_config_dir(config_dir=CONF, version_base=None):
@@ -110,8 +117,10 @@ def main() -> None:
     parser.add_argument("--games", type=int, default=3)
     parser.add_argument("--seconds", type=float, default=10.0, help="per speed measurement")
     parser.add_argument("--threads", type=int, default=2)
-    parser.add_argument("--demo-root", default=os.environ.get(
-        "TORCHRL_SAEV_DEMO_ROOT", "/work/shared/atari_human_demo"))
+    parser.add_argument(
+        "--demo-root",
+        default=os.environ.get("TORCHRL_SAEV_DEMO_ROOT", "/work/shared/atari_human_demo"),
+    )
     args = parser.parse_args()
     torch.set_num_threads(args.threads)
     result = {"threads": args.threads, "batch_size": 32, "input_size": 88, "variants": {}}
@@ -126,14 +135,19 @@ def main() -> None:
         demos = AtariHumanDemos("MsPacman", root=args.demo_root, episodes=pt.demo_episodes(cfg))
         rows = len(demos.data)
         result["stack_ms"]["per_minibatch_frame_stacks"] = 1000 / rate(
-            lambda: demos.frame_stacks(torch.randint(0, rows, (32,)), input_size=88), 2.0)
+            lambda: demos.frame_stacks(torch.randint(0, rows, (32,)), input_size=88), 2.0
+        )
         for variant in VARIANTS:
             vcfg = config(variant, tmp, args.updates, args.demo_root)
             trainer = pt.build_pretrainer(vcfg, data.num_actions)
             speed = rate(lambda t=trainer: pt.update_step(t, sampler.sample()), args.seconds)
             floor = floor_rate(vcfg, data.num_actions, args.seconds)
-            result["variants"][variant] = {"updates_per_s": speed, "floor_updates_per_s": floor,
-                                           "fraction_of_floor": speed / floor}
+            result["variants"][variant] = {
+                "updates_per_s": speed,
+                "floor_updates_per_s": floor,
+                "fraction_of_floor": speed / floor,
+            }
+            print(variant, result["variants"][variant], file=sys.stderr, flush=True)
         result["testing_score"] = {"updates": args.updates, "games": args.games}
         for variant in ("sl", "sl_v_ae"):
             vcfg = config(variant, tmp, args.updates, args.demo_root)
@@ -143,12 +157,16 @@ def main() -> None:
             modules = make_a3c_modules(state["num_actions"])
             modules.network.load_state_dict(state["network"])
             supervised = SAEVLoss(modules.actor, value=False, reconstruction=False)
-            accuracy = pt.evaluate(pt.Pretrainer(modules, None, supervised, None),
-                                   data.train[:2048])["accuracy"]
+            accuracy = pt.evaluate(
+                pt.Pretrainer(modules, None, supervised, None), data.train[:2048]
+            )["accuracy"]
             scores = play(modules.actor, args.games, seed=0)
             result["testing_score"][variant] = {
-                "pretrain_seconds": seconds, "train_accuracy_first_2048": accuracy,
-                "scores": scores, "mean": sum(scores) / len(scores)}
+                "pretrain_seconds": seconds,
+                "train_accuracy_first_2048": accuracy,
+                "scores": scores,
+                "mean": sum(scores) / len(scores),
+            }
     print(json.dumps(result, indent=2))
 
 

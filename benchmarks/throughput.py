@@ -10,7 +10,7 @@
 - ``full_loop_vs_floor``: the full loop's agent steps/s over the floor's samples/s
   (each agent step costs one learner sample plus one actor forward).
 
-Usage: ``python benchmarks/throughput.py [--steps 20000] [--workers 2]``
+Usage: ``python benchmarks/throughput.py [--steps 20000] [--workers 1]``
 """
 
 from __future__ import annotations
@@ -34,7 +34,6 @@ from torchrl_saev.objectives import TBA3CLoss
 from torchrl_saev.train import CONF_DIR, run
 from torchrl_saev.training.a3c_learner import A3CLearner
 from torchrl_saev.training.global_network import GlobalNetwork
-from torchrl_saev.training.optim import make_rmsprop
 
 T_MAX = 20
 NUM_ACTIONS = 6
@@ -74,10 +73,12 @@ def fake_segment() -> TensorDict:
 def learner_samples_per_s(updates: int) -> float:
     modules = make_a3c_modules(NUM_ACTIONS)
     loss = TBA3CLoss(modules.actor, modules.critic, value_transform=paper_value_transform())
-    optimizer = make_rmsprop(modules.network.parameters(), _optim_cfg())
-    learner = A3CLearner(loss, GlobalNetwork(modules.network.parameters(), optimizer, 0.5))
+    learner = A3CLearner(
+        loss, GlobalNetwork.from_config(modules.network.parameters(), _optim_cfg())
+    )
     segment = fake_segment()
-    learner.update(segment)  # warm-up
+    for _ in range(3):  # warm-up (and compilation of the optimizer step)
+        learner.update(segment)
     start = time.perf_counter()
     for _ in range(updates):
         learner.update(segment)
@@ -138,7 +139,7 @@ def full_loop(steps: int, workers: int) -> dict:
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--steps", type=int, default=20_000)
-    parser.add_argument("--workers", type=int, default=2)
+    parser.add_argument("--workers", type=int, default=1, help="collector.num_workers")
     parser.add_argument("--env-steps", type=int, default=3_000)
     parser.add_argument("--updates", type=int, default=100)
     args = parser.parse_args()

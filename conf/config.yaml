@@ -22,7 +22,9 @@ env:
 
 collector:
   num_actors: 16            # A3C's k actor-learners
-  num_workers: 2            # processes the actors are packed into
+  num_workers: 1            # processes the actors are packed into; on 2 cores one worker
+                            # beside the learner ran 345 agent steps/s, two ran 177
+                            # (benchmarks/throughput.py); raise it on bigger machines
   t_max: 20
   device: cpu               # where actors run their policy
 
@@ -39,6 +41,7 @@ optim:
   momentum: 0.0
   max_grad_norm: 0.5
   anneal_lr: true           # linearly to 0 over total_steps
+  compile_step: true        # fuse the RMSProp update with torch.compile (CPU; eager fallback)
 
 eval:
   interval: 1_000_000       # agent steps between testing scores

@@ -38,8 +38,12 @@ def one_thread(tmp_path_factory, monkeypatch):
 
 def config(tmp_path, *overrides: str):
     base = [
-        "game=MsPacman", f"run_dir={tmp_path}/run", f"pretrain.cache_dir={tmp_path}/cache",
-        f"demos.root={DEMO_ROOT}", "demos.download=false", f"demos.episodes=[{EPISODE}]",
+        "game=MsPacman",
+        f"run_dir={tmp_path}/run",
+        f"pretrain.cache_dir={tmp_path}/cache",
+        f"demos.root={DEMO_ROOT}",
+        "demos.download=false",
+        f"demos.episodes=[{EPISODE}]",
         "logger.backend=csv",
     ]
     with initialize_config_dir(config_dir=CONF, version_base=None):
@@ -68,9 +72,15 @@ def test_pretraining_lowers_loss_and_beats_the_majority_action(tmp_path):
 
 
 def test_run_pretraining_checkpoints_caches_and_transfers(tmp_path, monkeypatch):
-    cfg = config(tmp_path, "pretrain=sl_v_ae", "pretrain.updates=4", "pretrain.log_interval=2",
-                 f"pretrain.holdout_episodes=[{EPISODE}]", f"demos.episodes=[4,{EPISODE}]",
-                 "pretrain.eval_interval=2")
+    cfg = config(
+        tmp_path,
+        "pretrain=sl_v_ae",
+        "pretrain.updates=4",
+        "pretrain.log_interval=2",
+        f"pretrain.holdout_episodes=[{EPISODE}]",
+        f"demos.episodes=[4,{EPISODE}]",
+        "pretrain.eval_interval=2",
+    )
     path = pt.run_pretraining(cfg)
     assert path.parent == tmp_path / "cache" and path.name.startswith("MsPacman_sl_v_ae_")
     state = load_checkpoint(path)
@@ -89,8 +99,7 @@ def test_run_pretraining_checkpoints_caches_and_transfers(tmp_path, monkeypatch)
     monkeypatch.setattr(pt, "pretrain", lambda cfg: pytest.fail("pre-trained again"))
     assert pt.run_pretraining(cfg) == path
     modules = make_a3c_modules(9)
-    assert load_pretrained(modules, path, "all") == ["conv1", "conv2", "conv3", "fc1", "fc2",
-                                                      "fc3"]
+    assert load_pretrained(modules, path, "all") == ["conv1", "conv2", "conv3", "fc1", "fc2", "fc3"]
     assert torch.equal(modules.network.fc3.weight, state["network"]["fc3.weight"])
 
 
@@ -123,17 +132,30 @@ def test_interrupted_run_resumes_to_the_same_weights(tmp_path, monkeypatch):
 
 def test_cache_key_covers_what_changes_the_weights(tmp_path):
     name = pt.cache_path(config(tmp_path, "pretrain=sl_v")).name
-    same = ["pretrain.log_interval=7", "pretrain.eval_interval=9", "pretrain.checkpoint_interval=5",
-            f"pretrain.cache_dir={tmp_path}/other", "run_dir=/elsewhere"]
+    same = [
+        "pretrain.log_interval=7",
+        "pretrain.eval_interval=9",
+        "pretrain.checkpoint_interval=5",
+        f"pretrain.cache_dir={tmp_path}/other",
+        "run_dir=/elsewhere",
+    ]
     for override in same:
         assert pt.cache_path(config(tmp_path, "pretrain=sl_v", override)).name == name, override
-    other = ["seed=1", "pretrain.value_weight=0.5", "demos.episodes=[4]", "algo=a3c",
-             "env.input_size=84", "pretrain.holdout_episodes=[5]", "loss.gamma=0.9"]
+    other = [
+        "seed=1",
+        "pretrain.value_weight=0.5",
+        "demos.episodes=[4]",
+        "algo=a3c",
+        "env.input_size=84",
+        "pretrain.holdout_episodes=[5]",
+        "loss.gamma=0.9",
+    ]
     for override in other:
         assert pt.cache_path(config(tmp_path, "pretrain=sl_v", override)).name != name, override
     # [SL] does not train the value head, so the learner's return space does not matter
-    assert (pt.cache_path(config(tmp_path, "pretrain=sl", "algo=a3c"))
-            == pt.cache_path(config(tmp_path, "pretrain=sl")))
+    assert pt.cache_path(config(tmp_path, "pretrain=sl", "algo=a3c")) == pt.cache_path(
+        config(tmp_path, "pretrain=sl")
+    )
 
 
 def test_returns_are_in_the_learners_space(tmp_path):
@@ -146,19 +168,22 @@ def test_returns_are_in_the_learners_space(tmp_path):
     t = ((rows["mask"][:-1] & rows["mask"][1:]) & ~rows["terminated"][:-1, 0]).nonzero()[:, 0]
     reward = rows["reward"][t]
     assert reward.abs().max() > 1  # raw MsPacman points, so clipping matters
-    torch.testing.assert_close(h.inverse(tb[t]), reward + 0.99 * h.inverse(tb[t + 1]),
-                               rtol=1e-4, atol=1e-3)
+    torch.testing.assert_close(
+        h.inverse(tb[t]), reward + 0.99 * h.inverse(tb[t + 1]), rtol=1e-4, atol=1e-3
+    )
     torch.testing.assert_close(clipped[t], reward.sign() + 0.99 * clipped[t + 1])
 
 
 def test_checkpoint_option_and_config_errors(tmp_path):
     given = tmp_path / "given.pt"
     given.write_bytes(b"")
-    assert pt.run_pretraining(config(tmp_path, "pretrain=sl", f"pretrain.checkpoint={given}")) \
-        == given
+    assert (
+        pt.run_pretraining(config(tmp_path, "pretrain=sl", f"pretrain.checkpoint={given}")) == given
+    )
     with pytest.raises(FileNotFoundError, match="missing.pt"):
-        pt.run_pretraining(config(tmp_path, "pretrain=sl",
-                                  f"pretrain.checkpoint={tmp_path}/missing.pt"))
+        pt.run_pretraining(
+            config(tmp_path, "pretrain=sl", f"pretrain.checkpoint={tmp_path}/missing.pt")
+        )
     with pytest.raises(ValueError, match="pretrain=none"):
         pt.pretrain(config(tmp_path, "pretrain=none"))
     with pytest.raises(ValueError, match=r"holdout_episodes \[3\] are not among"):

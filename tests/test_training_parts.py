@@ -6,6 +6,7 @@ import copy
 
 import pytest
 import torch
+from omegaconf import OmegaConf
 from tensordict import TensorDict
 from torchrl.envs import GymEnv, SerialEnv, TransformedEnv
 
@@ -13,7 +14,7 @@ from torchrl_saev.training.actor_index import ActorIndex
 from torchrl_saev.training.collector import actors_per_worker
 from torchrl_saev.training.episodes import EpisodeQueue
 from torchrl_saev.training.global_network import GlobalNetwork
-from torchrl_saev.training.optim import annealed_lr
+from torchrl_saev.training.optim import annealed_lr, set_lr
 from torchrl_saev.training.reward_shift import RewardShift
 from torchrl_saev.training.run_dir import RunDir
 
@@ -118,3 +119,35 @@ def test_run_dir_scores_and_truncation(tmp_path):
     run.truncate_scores(100)
     lines = run.scores.read_text().splitlines()
     assert lines == ["step,score,games,wall_time", "0,-21,2,1.5", "100,-20.5,2,1.5"]
+
+
+def test_compiled_rmsprop_step_matches_eager_while_the_lr_anneals():
+    torch.manual_seed(0)
+    model = torch.nn.Linear(6, 3)
+    reference = copy.deepcopy(model)
+    cfg = OmegaConf.create(
+        {
+            "lr": 7e-4,
+            "alpha": 0.99,
+            "eps": 1e-5,
+            "momentum": 0.0,
+            "max_grad_norm": 0.5,
+            "compile_step": True,
+        }
+    )
+    net = GlobalNetwork.from_config(model.parameters(), cfg)
+    assert isinstance(net.optimizer.param_groups[0]["lr"], torch.Tensor)
+    ref_opt = torch.optim.RMSprop(reference.parameters(), lr=7e-4, alpha=0.99, eps=1e-5)
+    for step in range(4):
+        lr = annealed_lr(7e-4, step, 4)
+        set_lr(net.optimizer, lr)
+        set_lr(ref_opt, lr)
+        x = torch.randn(5, 6)
+        net.apply(model(x).pow(2).sum())
+        reference(x).pow(2).sum().backward()
+        torch.nn.utils.clip_grad_norm_(reference.parameters(), 0.5)
+        ref_opt.step()
+        ref_opt.zero_grad()
+    assert float(net.optimizer.param_groups[0]["lr"]) == pytest.approx(7e-4 / 4)
+    for p, q in zip(model.parameters(), reference.parameters(), strict=True):
+        torch.testing.assert_close(p, q)

@@ -54,8 +54,14 @@ log = logging.getLogger("torchrl_saev.pretrain")
 #: Environment variable naming the cache root (pre-training checkpoints go to its ``pretrain/``).
 CACHE_ENV = "TORCHRL_SAEV_CACHE"
 #: ``pretrain.*`` entries that do not change the trained weights, left out of the cache key.
-_NOT_HASHED = ("checkpoint", "cache_dir", "label", "log_interval", "eval_interval",
-               "checkpoint_interval")
+_NOT_HASHED = (
+    "checkpoint",
+    "cache_dir",
+    "label",
+    "log_interval",
+    "eval_interval",
+    "checkpoint_interval",
+)
 _EVAL_CHUNK = 256
 
 
@@ -138,8 +144,9 @@ def demo_returns(demos, cfg: DictConfig) -> torch.Tensor:
     # non-decision row, so no return leaks across a life loss or between games
     rows = demos.data
     ends = rows["terminated"] | ~rows["mask"].unsqueeze(-1)
-    return transformed_episode_return(rows["reward"].sign(), ends.clone(), gamma=gamma,
-                                      value_transform=transform)
+    return transformed_episode_return(
+        rows["reward"].sign(), ends.clone(), gamma=gamma, value_transform=transform
+    )
 
 
 def build_data(cfg: DictConfig) -> DemoData:
@@ -162,8 +169,9 @@ def build_data(cfg: DictConfig) -> DemoData:
         )
     if set(holdout) >= set(episodes):
         raise ValueError(f"pretrain.holdout_episodes {holdout} leaves no episode to train on")
-    demos = AtariHumanDemos(game, root=cfg.demos.root, download=bool(cfg.demos.download),
-                            episodes=episodes)
+    demos = AtariHumanDemos(
+        game, root=cfg.demos.root, download=bool(cfg.demos.download), episodes=episodes
+    )
     num_actions = len(minimal_action_set(game))
     rows = demos.data
     action = rows["action"]
@@ -178,24 +186,29 @@ def build_data(cfg: DictConfig) -> DemoData:
 
     def states(mask: torch.Tensor) -> TensorDict:
         idx = mask.nonzero().squeeze(-1)
-        pixels = demos.frame_stacks(idx, input_size=int(cfg.env.input_size),
-                                    frame_stack=int(cfg.env.frame_stack))
-        return TensorDict({"pixels": torch.as_tensor(pixels), "action": action[idx],
-                           "return": returns[idx]}, batch_size=[len(idx)])
+        pixels = demos.frame_stacks(
+            idx, input_size=int(cfg.env.input_size), frame_stack=int(cfg.env.frame_stack)
+        )
+        return TensorDict(
+            {"pixels": torch.as_tensor(pixels), "action": action[idx], "return": returns[idx]},
+            batch_size=[len(idx)],
+        )
 
     if holdout and not bool((decision & held).any()):
         raise ValueError(
             f"pretrain.holdout_episodes {holdout}: none was loaded (skipped: {demos.skipped})"
         )
-    return DemoData(states(decision & ~held), states(decision & held) if holdout else None,
-                    num_actions)
+    return DemoData(
+        states(decision & ~held), states(decision & held) if holdout else None, num_actions
+    )
 
 
 def make_sampler(train: TensorDict, batch_size: int) -> ReplayBuffer:
     """Uniform minibatches (with replacement) over the training states, drawn from the
     global torch RNG so that a checkpoint's RNG state resumes the same sequence."""
-    return ReplayBuffer(storage=TensorStorage(train), sampler=RandomSampler(),
-                        batch_size=batch_size)
+    return ReplayBuffer(
+        storage=TensorStorage(train), sampler=RandomSampler(), batch_size=batch_size
+    )
 
 
 # -- model and one update ------------------------------------------------------------------
@@ -212,20 +225,28 @@ class Pretrainer:
 
 def build_pretrainer(cfg: DictConfig, num_actions: int) -> Pretrainer:
     p = cfg.pretrain
-    modules = make_a3c_modules(num_actions, int(cfg.env.input_size), int(cfg.env.frame_stack),
-                               device=cfg.device)
+    modules = make_a3c_modules(
+        num_actions, int(cfg.env.input_size), int(cfg.env.frame_stack), device=cfg.device
+    )
     decoder = make_decoder(modules) if p.reconstruction else None
     loss = SAEVLoss(
-        modules.actor, modules.critic, decoder,
-        supervised=bool(p.supervised), value=bool(p.value), reconstruction=bool(p.reconstruction),
-        supervised_weight=float(p.supervised_weight), value_weight=float(p.value_weight),
-        reconstruction_weight=float(p.reconstruction_weight), l2=float(p.l2),
+        modules.actor,
+        modules.critic,
+        decoder,
+        supervised=bool(p.supervised),
+        value=bool(p.value),
+        reconstruction=bool(p.reconstruction),
+        supervised_weight=float(p.supervised_weight),
+        value_weight=float(p.value_weight),
+        reconstruction_weight=float(p.reconstruction_weight),
+        l2=float(p.l2),
     )
     params = list(modules.network.parameters())
     if decoder is not None:
         params += list(decoder.parameters())
-    optimizer = torch.optim.Adam(params, lr=float(p.lr), eps=float(p.eps),
-                                 betas=tuple(float(b) for b in p.betas))
+    optimizer = torch.optim.Adam(
+        params, lr=float(p.lr), eps=float(p.eps), betas=tuple(float(b) for b in p.betas)
+    )
     return Pretrainer(modules, decoder, loss, optimizer)
 
 
@@ -249,7 +270,7 @@ def evaluate(trainer: Pretrainer, data: TensorDict, device: torch.device | str =
     """Mean loss terms and accuracy over ``data`` (e.g. the held-out episodes)."""
     sums: dict[str, float] = {}
     for start in range(0, len(data), _EVAL_CHUNK):
-        chunk = data[start:start + _EVAL_CHUNK].to(device)
+        chunk = data[start : start + _EVAL_CHUNK].to(device)
         out = trainer.loss(chunk)
         out["loss"] = total_loss(out)
         for key, value in out.items():
@@ -274,8 +295,9 @@ def pretrain_info(cfg: DictConfig) -> dict[str, Any]:
     }
 
 
-def checkpoint_state(cfg: DictConfig, trainer: Pretrainer, update: int, num_actions: int,
-                     logger: Logger | None) -> dict[str, Any]:
+def checkpoint_state(
+    cfg: DictConfig, trainer: Pretrainer, update: int, num_actions: int, logger: Logger | None
+) -> dict[str, Any]:
     return {
         "network": trainer.modules.network.state_dict(),
         "decoder": None if trainer.decoder is None else trainer.decoder.module.state_dict(),
@@ -317,8 +339,9 @@ def make_logger(cfg: DictConfig, state: dict | None) -> Logger | None:
     backend = cfg.logger.backend
     if not backend:
         return None
-    return get_logger(backend, logger_name=str(cfg.logger.dir), experiment_name="pretrain",
-                      state_dict=state)
+    return get_logger(
+        backend, logger_name=str(cfg.logger.dir), experiment_name="pretrain", state_dict=state
+    )
 
 
 def log_scalars(logger: Logger | None, prefix: str, values: dict, step: int) -> None:
@@ -350,22 +373,38 @@ def pretrain(cfg: DictConfig) -> Path:
     logger = make_logger(cfg, logger_state)
     sampler = make_sampler(data.train, int(p.batch_size))
     device = cfg.device
-    log.info("pre-training [%s] on %d states (%d held out), %d actions", p.name, len(data.train),
-             0 if data.holdout is None else len(data.holdout), data.num_actions)
-    bar = tqdm(range(update + 1, int(p.updates) + 1), initial=update, total=int(p.updates),
-               desc=f"pretrain {p.label or p.name}", dynamic_ncols=True)
+    log.info(
+        "pre-training [%s] on %d states (%d held out), %d actions",
+        p.name,
+        len(data.train),
+        0 if data.holdout is None else len(data.holdout),
+        data.num_actions,
+    )
+    bar = tqdm(
+        range(update + 1, int(p.updates) + 1),
+        initial=update,
+        total=int(p.updates),
+        desc=f"pretrain {p.label or p.name}",
+        dynamic_ncols=True,
+    )
     for update in bar:
         out = update_step(trainer, sampler.sample().to(device))
         if update % int(p.log_interval) == 0 or update == int(p.updates):
             log_scalars(logger, "train", dict(out.items()), update)
-            bar.set_postfix(loss=f"{float(out['loss']):.4g}",
-                            acc=f"{float(out.get('accuracy', float('nan'))):.3f}")
-        if data.holdout is not None and (update % int(p.eval_interval) == 0
-                                         or update == int(p.updates)):
+            bar.set_postfix(
+                loss=f"{float(out['loss']):.4g}",
+                acc=f"{float(out.get('accuracy', float('nan'))):.3f}",
+            )
+        if data.holdout is not None and (
+            update % int(p.eval_interval) == 0 or update == int(p.updates)
+        ):
             held = evaluate(trainer, data.holdout, device)
             log_scalars(logger, "holdout", held, update)
-            log.info("update %d held-out: %s", update,
-                     ", ".join(f"{k} {v:.4g}" for k, v in sorted(held.items())))
+            log.info(
+                "update %d held-out: %s",
+                update,
+                ", ".join(f"{k} {v:.4g}" for k, v in sorted(held.items())),
+            )
         if update % int(p.checkpoint_interval) == 0 or update == int(p.updates):
             save_checkpoint(checkpoint_state(cfg, trainer, update, data.num_actions, logger), path)
     bar.close()

@@ -18,7 +18,6 @@ import torch
 from hydra.core.hydra_config import HydraConfig
 from omegaconf import DictConfig, OmegaConf, open_dict
 
-from torchrl_saev.training.optim import make_rmsprop
 from torchrl_saev.training.run_dir import RunDir
 
 log = logging.getLogger("torchrl_saev.train")
@@ -84,8 +83,7 @@ def run(cfg: DictConfig):
 
     torch.manual_seed(cfg.seed)
     modules = build_modules(cfg)
-    optimizer = make_rmsprop(modules.network.parameters(), cfg.optim)
-    network = GlobalNetwork(modules.network.parameters(), optimizer, cfg.optim.max_grad_norm)
+    network = GlobalNetwork.from_config(modules.network.parameters(), cfg.optim)
     parts = build_parts(cfg, modules, network)
     trainer = Trainer(cfg, parts, network)
     if cfg.resume:

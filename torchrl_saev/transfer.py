@@ -44,7 +44,8 @@ def transfer_layers(mode: str, pretrain_info: Mapping[str, Any]) -> tuple[str, .
         raise ValueError(f"unknown transfer mode {mode!r}; expected one of {list(TRANSFER_LAYERS)}")
     layers = TRANSFER_LAYERS[mode]
     skipped = [
-        head for head, key in (("fc2", "policy_trained"), ("fc3", "value_trained"))
+        head
+        for head, key in (("fc2", "policy_trained"), ("fc3", "value_trained"))
         if head in layers and not pretrain_info.get(key, True)
     ]
     if skipped:

@@ -60,8 +60,9 @@ def orthogonal_init_(module: nn.Module, gain: float) -> None:
 
 
 class A3CNetwork(nn.Module):
-    """All six layers under their paper names, so ``state_dict`` keys are
-    ``conv1.weight`` ... ``fc3.bias``. ``forward`` returns ``(logits, value)``."""
+    """All six layers under their paper names: ``state_dict`` keys are
+    ``trunk.conv1.weight`` ... ``trunk.fc1.bias``, ``fc2.*`` and ``fc3.*``, and
+    :meth:`layer` finds a layer by its paper name. ``forward`` returns ``(logits, value)``."""
 
     def __init__(self, num_actions: int, input_size: int = 88, frame_stack: int = 4):
         super().__init__()

@@ -192,7 +192,8 @@ class SAEVLoss(LossModule):
     def _trunk_modules(self) -> Iterable[nn.Module]:
         """The actor's modules that write the shared features (the trunk)."""
         found = [
-            m for m in self.actor_network.modules()
+            m
+            for m in self.actor_network.modules()
             if isinstance(m, TensorDictModule)
             and not isinstance(m, TensorDictSequential)  # a sequence also holds the heads
             and self.tensor_keys.hidden in m.out_keys
@@ -236,9 +237,9 @@ class SAEVLoss(LossModule):
                     f"{self.tensor_keys.pixels!r} {tuple(pixels.shape)}"
                 )
             error = recon - pixels.to(recon.dtype) / 255.0
-            out["loss_reconstruction"] = self.reconstruction_weight * (
-                0.5 * error.pow(2).flatten(1).sum(-1)
-            ).mean()
+            out["loss_reconstruction"] = (
+                self.reconstruction_weight * (0.5 * error.pow(2).flatten(1).sum(-1)).mean()
+            )
         out["loss_l2"] = self.l2 * 0.5 * sum(w.pow(2).sum() for w in self.regularised_weights())
         return TensorDict(out, batch_size=[])
 

@@ -15,9 +15,12 @@ as the paper's thread-specific parameters: Algorithm 1, line 6).
 from __future__ import annotations
 
 import threading
-from collections.abc import Iterable
+from collections.abc import Callable, Iterable
 
 import torch
+from omegaconf import DictConfig
+
+from torchrl_saev.training.optim import CompiledStep, compiles_step, make_rmsprop
 
 
 class GlobalNetwork:
@@ -28,12 +31,23 @@ class GlobalNetwork:
         params: Iterable[torch.nn.Parameter],
         optimizer: torch.optim.Optimizer,
         max_grad_norm: float | None,
+        step: Callable[[], object] | None = None,
     ):
         self.params = [p for p in params if p.requires_grad]
         self.optimizer = optimizer
+        self._step = optimizer.step if step is None else step
         self.max_grad_norm = max_grad_norm
         self.lock = threading.RLock()
         self.updates = 0
+
+    @classmethod
+    def from_config(cls, params: Iterable[torch.nn.Parameter], cfg: DictConfig) -> GlobalNetwork:
+        """The paper's shared RMSProp (``cfg`` is the ``optim`` group), clipped at
+        ``max_grad_norm``, its step compiled when ``optim.compile_step`` allows."""
+        params = [p for p in params if p.requires_grad]
+        optimizer = make_rmsprop(params, cfg)
+        step = CompiledStep(optimizer) if compiles_step(params, cfg) else None
+        return cls(params, optimizer, cfg.max_grad_norm, step)
 
     def apply(self, loss: torch.Tensor) -> float:
         """Back-propagates ``loss`` (a graph on the global parameters, built under
@@ -56,7 +70,7 @@ class GlobalNetwork:
                 norm = torch.nn.utils.clip_grad_norm_(live, self.max_grad_norm)
             else:
                 norm = torch.linalg.vector_norm(torch.stack([p.grad.norm() for p in live]))
-            self.optimizer.step()
+            self._step()
             for param in self.params:
                 param.grad = None
             self.updates += 1

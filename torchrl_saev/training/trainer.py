@@ -17,7 +17,7 @@ from torchrl_saev.checkpoint import load_checkpoint, save_checkpoint
 from torchrl_saev.training.a3c_learner import A3CLearner
 from torchrl_saev.training.collector import EnvMaker, make_collector
 from torchrl_saev.training.global_network import GlobalNetwork
-from torchrl_saev.training.optim import annealed_lr, make_rmsprop, set_lr
+from torchrl_saev.training.optim import annealed_lr, set_lr
 from torchrl_saev.training.run_dir import RunDir
 from torchrl_saev.training.sil_learner import SILLearner
 from torchrl_saev.training.testing_score import TestingScore, testing_score
@@ -59,8 +59,7 @@ class Trainer:
         self.run_dir = RunDir(cfg.run_dir)
         self.device = torch.device(cfg.device)
         if network is None:
-            optimizer = make_rmsprop(parts.network.parameters(), cfg.optim)
-            network = GlobalNetwork(parts.network.parameters(), optimizer, cfg.optim.max_grad_norm)
+            network = GlobalNetwork.from_config(parts.network.parameters(), cfg.optim)
         self.network = network
         self.a3c = A3CLearner(parts.loss_module, network)
         self.step = 0
