@@ -1,21 +1,10 @@
 # [SL]: cross-entropy on the human action (fc3 is not trained, so transfer 'all' keeps it fresh).
+defaults:
+  - _base
+  - _self_
+
 name: sl
 label: "[SL]"
 supervised: true
 value: false
 reconstruction: false
-supervised_weight: 1.0
-value_weight: 1.0
-reconstruction_weight: 1.0
-l2: 1.0e-5                 # Table 2: on the weights of the trained layers (not biases, not the decoder)
-lr: 5.0e-4                 # Adam (Table 2)
-eps: 1.0e-5
-betas: [0.9, 0.999]
-updates: 50_000            # minibatch updates (Table 2)
-batch_size: 32
-holdout_episodes: []       # demo episode ids kept out of training; accuracy/losses reported on them
-eval_interval: 1_000       # updates between held-out evaluations (and the final one)
-log_interval: 100          # updates between training log lines
-checkpoint_interval: 5_000 # updates between resumable checkpoints
-checkpoint: null           # path of a pre-training checkpoint to reuse instead of training
-cache_dir: null            # null: $TORCHRL_SAEV_CACHE/pretrain, else ~/.cache/torchrl_saev/pretrain

@@ -3,7 +3,6 @@
 from __future__ import annotations
 
 import os
-import tempfile
 import warnings
 from collections.abc import Iterable, Sequence
 from pathlib import Path
@@ -47,13 +46,15 @@ _COLUMN_KEYS = ("reward", "terminated", "done")
 
 
 def default_cache_dir(root: Path) -> Path:
-    """``$TORCHRL_SAEV_DEMO_CACHE``, else ``<root>/.memmap`` if writable, else a temp folder."""
+    """``$TORCHRL_SAEV_DEMO_CACHE``, else ``$XDG_CACHE_HOME/torchrl_saev/memmap``
+    (``~/.cache/...``); never inside ``root``, which may be a shared, read-only copy
+    or a user's recordings; the cache key covers the files read from it."""
     env = os.environ.get(CACHE_ENV)
     if env:
         return Path(env).expanduser()
-    if os.access(root, os.W_OK):
-        return root / ".memmap"
-    return Path(tempfile.gettempdir()) / "torchrl_saev_demo_memmap"
+    return (
+        Path(os.environ.get("XDG_CACHE_HOME", "~/.cache")).expanduser() / "torchrl_saev" / "memmap"
+    )
 
 
 class AtariHumanDemos:
