@@ -6,10 +6,12 @@ its actors as one batched env and hands back one ``t_max`` segment per actor
 (a ``[actors_per_worker, t_max]`` batch) as soon as it is ready.
 
 On CPU the policy's parameters live in shared memory (the collector moves them
-there), so the learner's in-place optimizer step is what the actors use for
-their very next action; measured here, an explicit ``update_policy_weights_()``
-costs ~5.6 ms, which at ~25 updates/s is a tenth of a core for nothing. When the
-learner is on another device the weights are pushed after every batch instead.
+there, ``SharedMemWeightSyncScheme(atomic=False)``), so the learner's in-place
+optimizer step is what the actors use for their very next action, as A3C's
+actors read the global network; measured here, an explicit
+``update_policy_weights_()`` costs ~5.6 ms, which at ~25 updates/s is a tenth
+of a core for nothing. When the learner is on another device the weights are
+pushed after every batch instead.
 """
 
 from __future__ import annotations
@@ -20,6 +22,7 @@ from collections.abc import Callable
 from tensordict.nn import TensorDictModuleBase
 from torchrl.collectors import MultiAsyncCollector
 from torchrl.envs import EnvBase, TransformedEnv
+from torchrl.weight_update import SharedMemWeightSyncScheme
 
 from torchrl_saev.training.actor_index import ActorIndex
 
@@ -74,6 +77,7 @@ def make_collector(
         num_sub_threads=1,
         # our policies need no env-side transforms (no recurrent state)
         auto_register_policy_transforms=False,
+        weight_sync_schemes={"policy": SharedMemWeightSyncScheme(atomic=False)},
     )
     collector.set_seed(seed)
     return collector
