@@ -42,3 +42,4 @@ def test_smoke_run_then_resume(tmp_path):
     assert state["updates"] == 2400 // 20
     assert not state["network"]["trunk.conv1.weight"].equal(first_weights)
     assert (run_dir / "logs").is_dir()
+    assert (run_dir / "scores.png").stat().st_size > 0

@@ -2,6 +2,7 @@
 
 ``<run_dir>/config.yaml``            the resolved config
 ``<run_dir>/scores.csv``             ``step,score,games,wall_time``, one row per testing score
+``<run_dir>/scores.png``             the testing score against training steps so far
 ``<run_dir>/checkpoints/last.pt``    network, optimizer, counters (atomic)
 ``<run_dir>/checkpoints/memory/``    the SIL memory of the last checkpoint
 ``<run_dir>/logs/``                  TorchRL logger output (CSV or TensorBoard)

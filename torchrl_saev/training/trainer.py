@@ -14,6 +14,8 @@ from torchrl.record.loggers import Logger, get_logger
 from tqdm import tqdm
 
 from torchrl_saev.checkpoint import load_checkpoint, save_checkpoint
+from torchrl_saev.reporting.curves import compute_curves, plot_curves, save_figure
+from torchrl_saev.reporting.runs import load_run
 from torchrl_saev.training.a3c_learner import A3CLearner
 from torchrl_saev.training.collector import EnvMaker, make_collector
 from torchrl_saev.training.global_network import GlobalNetwork
@@ -142,7 +144,15 @@ class Trainer:
         self.logger.log_scalar("test/score", score.score, step=self.step)
         self.logger.log_scalar("test/games", score.games, step=self.step)
         log.info("step %d: testing score %.1f over %d games", self.step, score.score, score.games)
+        self.plot_scores()
         return score
+
+    def plot_scores(self) -> None:
+        """Redraws ``scores.png``: the run's testing score so far, as ``report`` draws it."""
+        curves = compute_curves([load_run(self.run_dir.path)])
+        save_figure(
+            plot_curves(curves, title=str(self.run_dir.path.name)), self.run_dir.path, "scores"
+        )
 
     def _record_games(self, batch: TensorDictBase) -> None:
         over = batch[self.parts.game_over_key].reshape(-1)
