@@ -51,7 +51,7 @@ eval:
 
 logger:
   backend: csv              # csv | tensorboard
-  dir: ${run_dir}
+  dir: ${run_dir}/logs      # TorchRL logger output (<dir>/train/scalars/...)
   log_interval: 10_000      # agent steps between training log lines
 
 checkpoint:

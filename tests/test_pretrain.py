@@ -92,7 +92,7 @@ def test_run_pretraining_checkpoints_caches_and_transfers(tmp_path, monkeypatch)
     # the run's own checkpoint keeps what resuming needs
     last = load_checkpoint(tmp_path / "run" / "pretrain" / "last.pt")
     assert last["optimizer"]["state"] and last["update"] == 4
-    scalars = tmp_path / "run" / "pretrain" / "scalars"
+    scalars = tmp_path / "run" / "logs" / "pretrain" / "scalars"
     assert (scalars / "train" / "loss_reconstruction.csv").read_text().count("\n") == 2
     assert (scalars / "holdout" / "accuracy.csv").is_file()
     # a second run of the same configuration reuses the cache without training

@@ -5,7 +5,7 @@
 ``<run_dir>/scores.png``             the testing score against training steps so far
 ``<run_dir>/checkpoints/last.pt``    network, optimizer, counters (atomic)
 ``<run_dir>/checkpoints/memory/``    the SIL memory of the last checkpoint
-``<run_dir>/logs/``                  TorchRL logger output (CSV or TensorBoard)
+``<run_dir>/logs/``                  TorchRL logger output, CSV or TensorBoard (``logger.dir``)
 """
 
 from __future__ import annotations
@@ -41,10 +41,6 @@ class RunDir:
     @property
     def memory(self) -> Path:
         return self.path / "checkpoints" / "memory"
-
-    @property
-    def logs(self) -> Path:
-        return self.path / "logs"
 
     def write_config(self, cfg: DictConfig) -> None:
         text = OmegaConf.to_yaml(cfg, resolve=True).encode()

@@ -126,7 +126,7 @@ class Trainer:
     def _make_logger(self) -> Logger:
         return get_logger(
             self.cfg.logger.backend,
-            logger_name=str(self.run_dir.logs),
+            logger_name=str(self.cfg.logger.dir),
             experiment_name="train",
             state_dict=self._logger_state,
         )
