@@ -10,6 +10,7 @@ from omegaconf import OmegaConf
 from tensordict import TensorDict
 from torchrl.envs import GymEnv, SerialEnv, TransformedEnv
 
+from torchrl_saev.checkpoint import remove_stale_temps
 from torchrl_saev.training.actor_index import ActorIndex
 from torchrl_saev.training.collector import actors_per_worker
 from torchrl_saev.training.episodes import EpisodeQueue
@@ -112,6 +113,13 @@ def test_global_network_applies_a_clipped_rmsprop_step():
     assert net.updates == 1
 
 
+def test_remove_stale_temps(tmp_path):
+    (tmp_path / ".last.pt.abc.tmp").write_bytes(b"torn")
+    (tmp_path / "last.pt").write_bytes(b"kept")
+    assert [p.name for p in remove_stale_temps(tmp_path)] == [".last.pt.abc.tmp"]
+    assert [p.name for p in tmp_path.iterdir()] == ["last.pt"]
+
+
 def test_run_dir_scores_and_truncation(tmp_path):
     run = RunDir(tmp_path / "run")
     for step, score in [(0, -21.0), (100, -20.5), (200, -19.0)]:
@@ -119,6 +127,10 @@ def test_run_dir_scores_and_truncation(tmp_path):
     run.truncate_scores(100)
     lines = run.scores.read_text().splitlines()
     assert lines == ["step,score,games,wall_time", "0,-21,2,1.5", "100,-20.5,2,1.5"]
+    with open(run.scores, "a") as f:
+        f.write("100,-3")  # a row a crash cut short
+    run.truncate_scores(100)
+    assert run.scores.read_text().splitlines() == lines
 
 
 def test_compiled_rmsprop_step_matches_eager_while_the_lr_anneals():

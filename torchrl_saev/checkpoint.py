@@ -38,6 +38,14 @@ def atomic_write(path: str | os.PathLike, write) -> Path:
     return path
 
 
+def remove_stale_temps(directory: str | os.PathLike) -> list[Path]:
+    """Deletes the temp files of writes a killed process never finished."""
+    stale = sorted(Path(directory).glob(".*.tmp"))
+    for path in stale:
+        path.unlink(missing_ok=True)
+    return stale
+
+
 def save_checkpoint(state: dict[str, Any], path: str | os.PathLike) -> Path:
     """Atomically saves ``state`` (tensors, state dicts and plain values) to ``path``."""
     return atomic_write(path, lambda f: torch.save(state, f))

@@ -57,12 +57,13 @@ class RunDir:
             os.fsync(f.fileno())
 
     def truncate_scores(self, step: int) -> None:
-        """Drops rows written after ``step`` (a crash between a score and its checkpoint)."""
+        """Drops rows written after ``step`` (a crash between a score and its checkpoint),
+        and a last row a crash cut short."""
         if not self.scores.exists():
             return
         with open(self.scores, newline="") as f:
             rows = list(csv.DictReader(f))
-        kept = [r for r in rows if int(r["step"]) <= step]
+        kept = [r for r in rows if None not in r.values() and int(r["step"]) <= step]
         if len(kept) == len(rows):
             return
 

@@ -13,7 +13,7 @@ from tensordict import TensorDictBase
 from torchrl.record.loggers import Logger, get_logger
 from tqdm import tqdm
 
-from torchrl_saev.checkpoint import load_checkpoint, save_checkpoint
+from torchrl_saev.checkpoint import load_checkpoint, remove_stale_temps, save_checkpoint
 from torchrl_saev.reporting.curves import compute_curves, plot_curves, save_figure
 from torchrl_saev.reporting.runs import load_run
 from torchrl_saev.training.a3c_learner import A3CLearner
@@ -103,6 +103,7 @@ class Trainer:
 
     def resume(self, run_dir) -> None:
         """Continues from ``<run_dir>/checkpoints/last.pt`` (and its SIL memory)."""
+        remove_stale_temps(RunDir(run_dir).checkpoint.parent)
         state = load_checkpoint(RunDir(run_dir).checkpoint, map_location=self.device)
         self.parts.network.load_state_dict(state["network"])
         self.network.optimizer.load_state_dict(state["optimizer"])
