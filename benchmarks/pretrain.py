@@ -38,6 +38,9 @@ from torchrl_saev.objectives.saev import SAEVLoss
 CONF = str(Path(__file__).resolve().parent.parent / "conf")
 VARIANTS = ("sl", "sl_v", "sl_v_ae", "ae")
 
+# <repo>/../shared/atari_human_demo, where the project keeps the public demonstrations
+SHARED_DEMOS = Path(__file__).resolve().parents[1].parent / "shared" / "atari_human_demo"
+
 
 def config(variant: str, run_dir: str, updates: int, demo_root: str):
     overrides = [
@@ -119,7 +122,7 @@ def main() -> None:
     parser.add_argument("--threads", type=int, default=2)
     parser.add_argument(
         "--demo-root",
-        default=os.environ.get("TORCHRL_SAEV_DEMO_ROOT", "/work/shared/atari_human_demo"),
+        default=os.environ.get("TORCHRL_SAEV_DEMO_ROOT", str(SHARED_DEMOS)),
     )
     args = parser.parse_args()
     torch.set_num_threads(args.threads)

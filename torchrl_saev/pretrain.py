@@ -48,6 +48,7 @@ from torchrl_saev.functional import paper_value_transform, transformed_episode_r
 from torchrl_saev.models import A3CModules, make_a3c_modules
 from torchrl_saev.models.decoder import make_decoder
 from torchrl_saev.objectives.saev import SAEVLoss
+from torchrl_saev.training.atari_parts import learner_reward
 
 log = logging.getLogger("torchrl_saev.pretrain")
 
@@ -72,7 +73,13 @@ def demo_episodes(cfg: DictConfig) -> list[int]:
 
     if cfg.demos.episodes:
         return [int(e) for e in cfg.demos.episodes]
-    return list(PAPER_EPISODES[resolve_game(cfg.game)])
+    game = resolve_game(cfg.game)
+    if game not in PAPER_EPISODES:
+        raise ValueError(
+            f"the paper has no demonstrations for {game} (only {sorted(PAPER_EPISODES)}): "
+            f"set demos.episodes=[...] to the ids of your own recordings' demo.db"
+        )
+    return list(PAPER_EPISODES[game])
 
 
 def pretrain_key(cfg: DictConfig) -> dict[str, Any]:
@@ -93,10 +100,13 @@ def pretrain_key(cfg: DictConfig) -> dict[str, Any]:
 
 def return_space(cfg: DictConfig) -> dict[str, bool]:
     """Whether the returns are h-transformed and built from clipped rewards (as the learner's)."""
-    return {
+    space = {
         "transformed": bool(cfg.algo.get("transformed", False)),
         "clip_rewards": bool(cfg.algo.get("clip_rewards", False)),
     }
+    if cfg.loss.get("reward_shift"):  # only in the key when used, so old caches stay valid
+        space["reward_shift"] = float(cfg.loss.reward_shift)
+    return space
 
 
 def cache_path(cfg: DictConfig) -> Path:
@@ -138,14 +148,14 @@ def demo_returns(demos, cfg: DictConfig) -> torch.Tensor:
     space = return_space(cfg)
     transform = paper_value_transform() if space["transformed"] else None
     gamma = float(cfg.loss.gamma)
-    if not space["clip_rewards"]:
+    if not space["clip_rewards"] and not space.get("reward_shift"):
         return demos.returns(gamma, transform)
-    # AtariHumanDemos.returns on sign(r): segments end at a terminal and at every
-    # non-decision row, so no return leaks across a life loss or between games
+    # AtariHumanDemos.returns on the learner's rewards: segments end at a terminal and
+    # at every non-decision row, so no return leaks across a life loss or between games
     rows = demos.data
     ends = rows["terminated"] | ~rows["mask"].unsqueeze(-1)
     return transformed_episode_return(
-        rows["reward"].sign(), ends.clone(), gamma=gamma, value_transform=transform
+        learner_reward(rows["reward"], cfg), ends.clone(), gamma=gamma, value_transform=transform
     )
 
 

@@ -18,6 +18,8 @@ import torch
 from hydra.core.hydra_config import HydraConfig
 from omegaconf import DictConfig, OmegaConf, open_dict
 
+from torchrl_saev.checkpoint import load_checkpoint
+from torchrl_saev.envs import resolve_game
 from torchrl_saev.training.run_dir import RunDir
 
 log = logging.getLogger("torchrl_saev.train")
@@ -25,9 +27,12 @@ log = logging.getLogger("torchrl_saev.train")
 CONF_DIR = str(Path(__file__).resolve().parent.parent / "conf")
 
 
+_ABSENT = object()
+
+
 def _is_leaf(cfg: DictConfig, key: str) -> bool:
-    node = OmegaConf.select(cfg, key, default=None)
-    return node is not None and not OmegaConf.is_config(node)
+    node = OmegaConf.select(cfg, key, default=_ABSENT)
+    return node is not _ABSENT and not OmegaConf.is_config(node)
 
 
 def resumed_config(cfg: DictConfig, overrides: list[str]) -> DictConfig:
@@ -40,6 +45,8 @@ def resumed_config(cfg: DictConfig, overrides: list[str]) -> DictConfig:
     stored = OmegaConf.load(stored_path)
     plain = [o.lstrip("+") for o in overrides if "=" in o and not o.startswith(("~", "resume="))]
     leaves = [o for o in plain if _is_leaf(stored, o.split("=", 1)[0])]
+    for ignored in sorted(set(plain) - set(leaves)):
+        log.warning("resume: %s is not a value of the stored config and is ignored", ignored)
     merged = OmegaConf.merge(stored, OmegaConf.from_dotlist(leaves))
     with open_dict(merged):
         merged.resume = cfg.resume
@@ -52,25 +59,33 @@ def transfer_pretrained(cfg: DictConfig, modules) -> list[str]:
     if cfg.pretrain.name == "none":
         return []
     from torchrl_saev.pretrain import run_pretraining
-    from torchrl_saev.transfer import load_pretrained
+    from torchrl_saev.transfer import TransferError, load_pretrained
 
-    checkpoint = run_pretraining(cfg)
+    path = run_pretraining(cfg)
+    checkpoint = load_checkpoint(path)
+    game = resolve_game(cfg.game)
+    if checkpoint.get("game") != game:
+        raise TransferError(f"{path} was pre-trained on {checkpoint.get('game')}, not {game}")
     copied = load_pretrained(modules, checkpoint, mode=cfg.transfer.mode)
-    log.info("transferred %s from %s", ", ".join(copied), checkpoint)
+    log.info("transferred %s from %s", ", ".join(copied), path)
     return copied
 
 
 def load_demonstrations(cfg: DictConfig, sil) -> int:
-    """Puts the human demonstrations into the SIL memory, flagged ``is_demo``."""
-    from torchrl_saev.data import PAPER_EPISODES, AtariHumanDemos
-    from torchrl_saev.envs import resolve_game
+    """Puts the human demonstrations into the SIL memory, flagged ``is_demo``, with
+    their rewards as the actors see them (clipped for plain A3C, shifted if set)."""
+    from torchrl_saev.data import AtariHumanDemos
+    from torchrl_saev.pretrain import demo_episodes
+    from torchrl_saev.training.atari_parts import learner_reward
 
-    game = resolve_game(cfg.game)
-    episodes = cfg.demos.episodes or list(PAPER_EPISODES[game])
     demos = AtariHumanDemos(
-        game, root=cfg.demos.root, download=cfg.demos.download, episodes=list(episodes)
+        resolve_game(cfg.game),
+        root=cfg.demos.root,
+        download=cfg.demos.download,
+        episodes=demo_episodes(cfg),
     )
-    added = sil.memory.add_demonstrations(demos.data, input_size=cfg.env.input_size)
+    rows = demos.data.exclude("reward").set("reward", learner_reward(demos.data["reward"], cfg))
+    added = sil.memory.add_demonstrations(rows, input_size=cfg.env.input_size)
     log.info("loaded %d demonstration transitions into the SIL memory", added)
     return added
 
@@ -90,9 +105,10 @@ def run(cfg: DictConfig):
         trainer.resume(cfg.resume)
     else:
         parts.extra_state["transferred"] = transfer_pretrained(cfg, modules)
-        if parts.sil is not None and cfg.algo.sil.load_demos:
-            load_demonstrations(cfg, parts.sil)
-    eval_env = env_maker(cfg, testing=True)(num_envs=cfg.eval.num_envs, seed=cfg.seed + 10_000)
+    if parts.sil is not None and cfg.algo.sil.load_demos and len(parts.sil.memory) == 0:
+        load_demonstrations(cfg, parts.sil)  # a resumed run without a saved memory too
+    testing = env_maker(cfg, testing=True)
+    eval_env = testing(num_envs=cfg.eval.num_envs, seed=cfg.seed + 10_000)
     try:
         return trainer.train(eval_env)
     finally:

@@ -45,10 +45,10 @@ CACHE_ENV = "TORCHRL_SAEV_DEMO_CACHE"
 _COLUMN_KEYS = ("reward", "terminated", "done")
 
 
-def default_cache_dir(root: Path) -> Path:
+def default_cache_dir() -> Path:
     """``$TORCHRL_SAEV_DEMO_CACHE``, else ``$XDG_CACHE_HOME/torchrl_saev/memmap``
-    (``~/.cache/...``); never inside ``root``, which may be a shared, read-only copy
-    or a user's recordings; the cache key covers the files read from it."""
+    (``~/.cache/...``); never inside the data root, which may be a shared, read-only
+    copy or a user's recordings; the cache key covers the files read from it."""
     env = os.environ.get(CACHE_ENV)
     if env:
         return Path(env).expanduser()
@@ -138,7 +138,7 @@ class AtariHumanDemos:
         db = game_dir / DEMO_DB
         records = select_records(read_demo_db(db, self.game), episodes, db)
         selected = [(r, episode_files(game_dir, r)) for r in records]
-        cache_root = Path(cache_dir) if cache_dir is not None else default_cache_dir(self.root)
+        cache_root = Path(cache_dir) if cache_dir is not None else default_cache_dir()
         folder = cache_root / self.game / cache_key(self.game, db, selected)
         cached = load_cached(folder)
         if cached is None:

@@ -96,7 +96,10 @@ def read_demo_db(path: str | os.PathLike, game: str | None = None) -> list[DemoR
     """
     path = Path(path)
     if not path.is_file():
-        raise DemoDataError(f"{path}: file missing")
+        raise DemoDataError(
+            f"{path}: file missing; point demos.root (root=) at a copy of the demonstrations "
+            "or download them (demos.download=true, download=True)"
+        )
     try:
         # read-only URI: opening must never create or modify the database
         con = sqlite3.connect(f"file:{path}?mode=ro", uri=True)

@@ -46,7 +46,9 @@ class A3CTrunk(nn.Module):
 
     def forward(self, pixels: torch.Tensor) -> torch.Tensor:
         batch = pixels.shape[:-3]
-        x = pixels.reshape(-1, *pixels.shape[-3:]).float().div_(255.0)
+        x = pixels.reshape(-1, *pixels.shape[-3:])
+        # in place only on the fresh copy a uint8 -> float conversion makes
+        x = x.float().div_(255.0) if not x.is_floating_point() else x / 255.0
         x = torch.relu(self.conv1(x))
         x = torch.relu(self.conv2(x))
         x = torch.relu(self.conv3(x))

@@ -5,6 +5,7 @@ from __future__ import annotations
 import copy
 from dataclasses import dataclass
 
+import torch
 from omegaconf import DictConfig
 from torchrl.envs import EnvBase, TransformedEnv
 
@@ -19,6 +20,8 @@ from torchrl_saev.training.reward_shift import RewardShift
 from torchrl_saev.training.sil_learner import SILLearner
 from torchrl_saev.training.trainer import TrainingParts
 
+SIL_MODES = ("async", "interleaved")
+
 
 @dataclass(frozen=True)
 class AtariEnvMaker:
@@ -31,6 +34,7 @@ class AtariEnvMaker:
     noop_max: int = 30
     clip_rewards: bool = False
     reward_shift: float = 0.0
+    device: str = "cpu"
 
     def __call__(self, *, num_envs: int, seed: int) -> EnvBase:
         env = make_vector_atari_env(
@@ -42,14 +46,24 @@ class AtariEnvMaker:
             noop_max=self.noop_max,
             clip_rewards=self.clip_rewards,
             seed=seed,
+            device=self.device,
         )
         if self.reward_shift:
             env = TransformedEnv(env, RewardShift(self.reward_shift))
         return env
 
 
+def learner_reward(reward: torch.Tensor, cfg: DictConfig) -> torch.Tensor:
+    """Raw rewards as the actors' env hands them to the learners: ``sign(r)`` for plain
+    A3C, then the optional shift ``r + c sign(r)``."""
+    if cfg.algo.clip_rewards:
+        reward = reward.sign()
+    return reward + cfg.loss.reward_shift * reward.sign()
+
+
 def env_maker(cfg: DictConfig, *, testing: bool = False) -> AtariEnvMaker:
-    """The actors' env (clipped rewards for plain A3C), or the testing env (raw rewards)."""
+    """The actors' env (clipped rewards for plain A3C), or the testing env (raw rewards,
+    on the learner's device since the learner's network plays it)."""
     return AtariEnvMaker(
         game=resolve_game(cfg.game),
         input_size=cfg.env.input_size,
@@ -58,6 +72,7 @@ def env_maker(cfg: DictConfig, *, testing: bool = False) -> AtariEnvMaker:
         noop_max=cfg.env.noop_max,
         clip_rewards=bool(cfg.algo.clip_rewards) and not testing,
         reward_shift=0.0 if testing else float(cfg.loss.reward_shift),
+        device=str(cfg.device if testing else cfg.collector.device),
     )
 
 
@@ -74,6 +89,8 @@ def build_modules(cfg: DictConfig) -> A3CModules:
 def build_sil(cfg: DictConfig, modules: A3CModules, network: GlobalNetwork) -> SILLearner:
     """The SIL learner, on its own copy of the network (its thread-specific parameters)."""
     sil = cfg.algo.sil
+    if sil.mode not in SIL_MODES:
+        raise ValueError(f"algo.sil.mode={sil.mode!r}; expected one of {SIL_MODES}")
     local = copy.deepcopy(modules)
     memory = SILMemory(
         capacity=sil.capacity,

@@ -4,7 +4,7 @@
 ``<run_dir>/scores.csv``             ``step,score,games,wall_time``, one row per testing score
 ``<run_dir>/scores.png``             the testing score against training steps so far
 ``<run_dir>/checkpoints/last.pt``    network, optimizer, counters (atomic)
-``<run_dir>/checkpoints/memory/``    the SIL memory of the last checkpoint
+``<run_dir>/checkpoints/memory``     the SIL memory of the last checkpoint (one file)
 ``<run_dir>/logs/``                  TorchRL logger output, CSV or TensorBoard (``logger.dir``)
 """
 
@@ -17,14 +17,12 @@ from pathlib import Path
 from omegaconf import DictConfig, OmegaConf
 
 from torchrl_saev.checkpoint import atomic_write
-
-SCORES_HEADER = ("step", "score", "games", "wall_time")
+from torchrl_saev.reporting.runs import SCORES_HEADER
 
 
 class RunDir:
     def __init__(self, path: str | os.PathLike):
-        self.path = Path(path)
-        self.path.mkdir(parents=True, exist_ok=True)
+        self.path = Path(path)  # created by the first write, not by reading a run
 
     @property
     def config(self) -> Path:
@@ -48,6 +46,7 @@ class RunDir:
 
     def append_score(self, step: int, score: float, games: int, wall_time: float) -> None:
         new = not self.scores.exists()
+        self.path.mkdir(parents=True, exist_ok=True)
         with open(self.scores, "a", newline="") as f:
             writer = csv.writer(f)
             if new:

@@ -9,8 +9,10 @@ an unthrottled SIL thread takes the cores the actors need.
 
 from __future__ import annotations
 
+import contextlib
 import threading
 import time
+from collections.abc import Iterator
 
 import torch
 from tensordict import TensorDict
@@ -72,6 +74,7 @@ class SILLearner:
         self.last_metrics: TensorDict | None = None
         self._a3c_samples = 0
         self._stop = threading.Event()
+        self._round_lock = threading.Lock()
         self._thread: threading.Thread | None = None
         self._error: BaseException | None = None
 
@@ -155,6 +158,7 @@ class SILLearner:
             "sil/sample_ratio": self.samples / max(self._a3c_samples, 1),
             "sil/demo_sample_share": self.demo_samples / max(self.samples, 1),
             "sil/memory_demo_fraction": float(self.memory.demo_fraction),
+            "sil/episodes_dropped": float(self.episodes.dropped),
         }
         if self.last_metrics is not None:
             out.update({f"sil/{k}": float(v) for k, v in self.last_metrics.items()})
@@ -164,10 +168,18 @@ class SILLearner:
     def _loop(self) -> None:
         try:
             while not self._stop.is_set():
-                if self.round() is None:
+                with self._round_lock:
+                    done = self.round()
+                if done is None:
                     time.sleep(0.01)
         except BaseException as err:  # surfaced by check() in the trainer's thread
             self._error = err
+
+    @contextlib.contextmanager
+    def paused(self) -> Iterator[None]:
+        """No SIL round runs inside this block (the current one finishes first)."""
+        with self._round_lock:
+            yield
 
     def start(self) -> None:
         self._thread = threading.Thread(target=self._loop, name="sil-learner", daemon=True)

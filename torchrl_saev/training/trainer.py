@@ -2,6 +2,8 @@
 
 from __future__ import annotations
 
+import contextlib
+import copy
 import logging
 import sys
 import time
@@ -15,7 +17,7 @@ from tqdm import tqdm
 
 from torchrl_saev.checkpoint import load_checkpoint, remove_stale_temps, save_checkpoint
 from torchrl_saev.reporting.curves import compute_curves, plot_curves, save_figure
-from torchrl_saev.reporting.runs import load_run
+from torchrl_saev.reporting.runs import ReportError, load_run
 from torchrl_saev.training.a3c_learner import A3CLearner
 from torchrl_saev.training.collector import EnvMaker, make_collector
 from torchrl_saev.training.global_network import GlobalNetwork
@@ -79,7 +81,8 @@ class Trainer:
         with self.network.lock:
             state = {
                 "network": {k: v.clone() for k, v in self.parts.network.state_dict().items()},
-                "optimizer": self.network.optimizer.state_dict(),
+                # state_dict() references the live RMSProp buffers: copy them here
+                "optimizer": copy.deepcopy(self.network.optimizer.state_dict()),
             }
         state.update(
             step=self.step,
@@ -89,13 +92,16 @@ class Trainer:
             config=OmegaConf.to_container(self.cfg, resolve=True),
             rng=torch.get_rng_state(),
             logger=self.logger.state_dict() if hasattr(self.logger, "state_dict") else None,
-            **self.parts.extra_state,
+            extra=dict(self.parts.extra_state),
         )
         if self.parts.sil is not None:
             state["sil"] = self.parts.sil.counters()
         return state
 
     def save(self) -> None:
+        """The SIL memory, then the checkpoint, each atomic; a crash between the two
+        leaves a memory a few episodes newer than the checkpoint, which is harmless
+        for a replay memory."""
         sil = self.parts.sil
         if sil is not None and self.cfg.checkpoint.keep_memory:
             sil.memory.save(self.run_dir.memory)
@@ -104,18 +110,23 @@ class Trainer:
     def resume(self, run_dir) -> None:
         """Continues from ``<run_dir>/checkpoints/last.pt`` (and its SIL memory)."""
         remove_stale_temps(RunDir(run_dir).checkpoint.parent)
-        state = load_checkpoint(RunDir(run_dir).checkpoint, map_location=self.device)
+        # on CPU: the RNG state must stay there; load_state_dict moves the rest
+        state = load_checkpoint(RunDir(run_dir).checkpoint, map_location="cpu")
         self.parts.network.load_state_dict(state["network"])
         self.network.optimizer.load_state_dict(state["optimizer"])
         self.step, self.next_eval = int(state["step"]), int(state["next_eval"])
         self.network.updates = int(state["updates"])
         self.wall_offset = float(state["wall_time"])
         torch.set_rng_state(state["rng"])
+        self.parts.extra_state.update(state.get("extra", {}))
         sil = self.parts.sil
         if sil is not None and "sil" in state:
             sil.load_counters(state["sil"])
-            if RunDir(run_dir).memory.exists():
-                sil.memory.load(RunDir(run_dir).memory)
+            memory = RunDir(run_dir).memory
+            if memory.exists():
+                sil.memory.load(memory)
+            elif self.cfg.checkpoint.keep_memory:
+                log.warning("%s is missing: the SIL memory starts empty", memory)
         self.run_dir.truncate_scores(self.step)
         self._logger_state = state.get("logger")
         log.info("resumed %s at step %d", run_dir, self.step)
@@ -145,7 +156,10 @@ class Trainer:
         self.logger.log_scalar("test/score", score.score, step=self.step)
         self.logger.log_scalar("test/games", score.games, step=self.step)
         log.info("step %d: testing score %.1f over %d games", self.step, score.score, score.games)
-        self.plot_scores()
+        try:
+            self.plot_scores()
+        except ReportError as err:  # a figure is not worth losing the checkpoint that follows
+            log.warning("scores.png not drawn: %s", err)
         return score
 
     def plot_scores(self) -> None:
@@ -240,16 +254,21 @@ class Trainer:
                     break
         finally:
             bar.close()
-            if sil is not None:
-                sil.stop()
-            collector.shutdown()
+            try:
+                if sil is not None:
+                    sil.stop()
+            finally:
+                collector.shutdown()
         if self._last_eval_step < self.step:
             self._evaluate_and_save(eval_env)
         return self.last_score
 
     def _evaluate_and_save(self, eval_env) -> None:
-        self.evaluate(eval_env)
-        self._last_eval_step = self.step
-        while self.next_eval <= self.step:
-            self.next_eval += self.cfg.eval.interval
-        self.save()
+        # the SIL thread waits: the tested policy is that of this step, and it does
+        # not train alone on the memory while the A3C learner is testing
+        with self.parts.sil.paused() if self.parts.sil is not None else contextlib.nullcontext():
+            self.evaluate(eval_env)
+            self._last_eval_step = self.step
+            while self.next_eval <= self.step:
+                self.next_eval += self.cfg.eval.interval
+            self.save()
