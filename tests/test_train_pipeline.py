@@ -47,7 +47,7 @@ def test_pretrain_transfer_demos_sil(tmp_path, demo_root, monkeypatch):
     with open(run_dir / "scores.csv") as f:
         assert [int(r["step"]) for r in csv.DictReader(f)] == [0, 800]  # step 0: after transfer
     state = load_checkpoint(run_dir / "checkpoints" / "last.pt")
-    assert state["transferred"] == ["conv1", "conv2", "conv3", "fc1", "fc2", "fc3"]
+    assert state["extra"]["transferred"] == ["conv1", "conv2", "conv3", "fc1", "fc2", "fc3"]
     assert state["sil"]["rounds"] >= 1
     assert logged(run_dir, "memory_demo_fraction")[0] == 1.0  # D starts with the demos only
     assert logged(run_dir, "demo_sample_share")[-1] > 0.0
