@@ -40,7 +40,7 @@ def game_dirname(game: str) -> str:
 
 def game_folder(root: str | os.PathLike, game: str) -> Path:
     """``<root>/<Game>NoFrameskip_v4``."""
-    return Path(root) / game_dirname(game)
+    return Path(root).expanduser() / game_dirname(game)
 
 
 @dataclass(frozen=True)

@@ -36,6 +36,7 @@ import h5py
 import numpy as np
 
 from torchrl_saev.checkpoint import atomic_write
+from torchrl_saev.data.layout import game_folder
 from torchrl_saev.envs.games import gym_id, resolve_game
 from torchrl_saev.recording.memory import FRAMES_PER_STATE, RecordedEpisode
 
@@ -86,11 +87,6 @@ class WrittenEpisode:
     images: Path
     size: int
     total_reward: float
-
-
-def game_folder(root: str | os.PathLike, game: str) -> Path:
-    """``<root>/<Game>NoFrameskip_v4``, the public data's folder name for ``game``."""
-    return Path(root).expanduser() / gym_id(game).replace("-", "_")
 
 
 def time_limit_text(minutes: float) -> str:

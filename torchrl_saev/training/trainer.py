@@ -109,7 +109,8 @@ class Trainer:
 
     def resume(self, run_dir) -> None:
         """Continues from ``<run_dir>/checkpoints/last.pt`` (and its SIL memory)."""
-        remove_stale_temps(RunDir(run_dir).checkpoint.parent)
+        for folder in (RunDir(run_dir).path, RunDir(run_dir).checkpoint.parent):
+            remove_stale_temps(folder)
         # on CPU: the RNG state must stay there; load_state_dict moves the rest
         state = load_checkpoint(RunDir(run_dir).checkpoint, map_location="cpu")
         self.parts.network.load_state_dict(state["network"])
