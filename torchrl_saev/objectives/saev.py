@@ -16,6 +16,8 @@ from tensordict.utils import NestedKey
 from torch import nn
 from torchrl.objectives import LossModule
 
+from torchrl_saev.objectives.tba3c import like_value
+
 
 class SAEVLoss(LossModule):
     r"""Pre-training loss on human demonstrations: [SL], [SL+V], [SL+V+AE] and [AE].
@@ -250,11 +252,4 @@ class SAEVLoss(LossModule):
                 f"SAEVLoss(value=True) needs the demonstration return under "
                 f"{self.tensor_keys.returns!r}; the batch has {list(tensordict.keys())}"
             )
-        if target.shape == value.shape[:-1]:
-            target = target.unsqueeze(-1)
-        if target.shape != value.shape:
-            raise ValueError(
-                f"SAEVLoss: return {tuple(target.shape)} does not match the value "
-                f"{tuple(value.shape)}"
-            )
-        return target.to(value.dtype)
+        return like_value(target, value, key=self.tensor_keys.returns, loss="SAEVLoss")

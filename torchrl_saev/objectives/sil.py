@@ -11,7 +11,7 @@ from tensordict.utils import NestedKey
 from torch.nn import functional as F
 from torchrl.objectives import LossModule
 
-from torchrl_saev.objectives.tba3c import actor_critic_forward
+from torchrl_saev.objectives.tba3c import actor_critic_forward, like_value
 
 
 class SILLoss(LossModule):
@@ -186,19 +186,6 @@ class SILLoss(LossModule):
             outs.append("loss_sil_entropy")
         return [*outs, "sil_valid_fraction", "sil_advantage"]
 
-    @staticmethod
-    def _like_value(key: NestedKey, entry: torch.Tensor, value: torch.Tensor) -> torch.Tensor:
-        """``entry`` shaped like the value ``[*B, 1]``; ``[*B]`` (as TorchRL's
-        ``priority_weight``) gets the trailing 1."""
-        if entry.shape == value.shape[:-1]:
-            entry = entry.unsqueeze(-1)
-        if entry.shape != value.shape:
-            raise ValueError(
-                f"SILLoss: {key!r} must be shaped {tuple(value.shape)} like the critic's "
-                f"value (or without the trailing 1), got {tuple(entry.shape)}"
-            )
-        return entry.to(value.dtype)
-
     def _reduce(self, per_sample: torch.Tensor, count: torch.Tensor) -> torch.Tensor:
         if self.reduction == "sum_over_count":
             return per_sample.sum() / count
@@ -220,10 +207,10 @@ class SILLoss(LossModule):
         returns = tensordict.get(keys.returns, None)
         if returns is None:
             raise KeyError(f"SILLoss: the input tensordict has no return entry {keys.returns!r}")
-        returns = self._like_value(keys.returns, returns, value)
+        returns = like_value(returns, value, key=keys.returns, loss="SILLoss")
         weight = tensordict.get(keys.priority_weight, None)
         if weight is not None:
-            weight = self._like_value(keys.priority_weight, weight, value)
+            weight = like_value(weight, value, key=keys.priority_weight, loss="SILLoss")
         action = tensordict.get(keys.action)
         if action.requires_grad:
             raise RuntimeError(f"SILLoss: the stored {keys.action!r} requires grad")

@@ -25,6 +25,21 @@ def _require_keys(tensordict: TensorDictBase, keys, reader: str, loss: str) -> N
         )
 
 
+def like_value(
+    entry: torch.Tensor, value: torch.Tensor, *, key: NestedKey, loss: str
+) -> torch.Tensor:
+    """``entry`` shaped like the critic's value ``[*B, 1]``; a ``[*B]`` entry (as TorchRL's
+    ``priority_weight``) gets the trailing 1. Any other shape is an error naming ``key``."""
+    if entry.shape == value.shape[:-1]:
+        entry = entry.unsqueeze(-1)
+    if entry.shape != value.shape:
+        raise ValueError(
+            f"{loss}: {key!r} must be shaped {tuple(value.shape)} like the critic's value "
+            f"(or without the trailing 1), got {tuple(entry.shape)}"
+        )
+    return entry.to(value.dtype)
+
+
 def actor_critic_forward(
     actor: ProbabilisticTensorDictSequential,
     critic: TensorDictModule,
