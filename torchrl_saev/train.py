@@ -105,6 +105,9 @@ def run(cfg: DictConfig):
         trainer.resume(cfg.resume)
     else:
         parts.extra_state["transferred"] = transfer_pretrained(cfg, modules)
+        # pre-training seeds and draws from the global RNG only when it is not cached:
+        # re-seed so that a run does not depend on whether the cache was hit
+        torch.manual_seed(cfg.seed + 1)
     if parts.sil is not None and cfg.algo.sil.load_demos and len(parts.sil.memory) == 0:
         load_demonstrations(cfg, parts.sil)  # a resumed run without a saved memory too
     testing = env_maker(cfg, testing=True)
