@@ -6,6 +6,7 @@ import math
 
 import pytest
 import torch
+from tabular import tabular_actor_critic
 from tensordict import TensorDict
 from tensordict.nn import TensorDictModule
 from torch import nn
@@ -39,17 +40,7 @@ def h(z: torch.Tensor) -> torch.Tensor:
 
 
 def tabular(values: torch.Tensor = VALUES) -> tuple[ProbabilisticActor, ValueOperator]:
-    policy = nn.Linear(6, 3, bias=False)
-    value = nn.Linear(6, 1, bias=False)
-    with torch.no_grad():
-        policy.weight.copy_(LOGITS.T)
-        value.weight.copy_(values[None])
-    actor = ProbabilisticActor(
-        TensorDictModule(policy, in_keys=["observation"], out_keys=["logits"]),
-        in_keys=["logits"],
-        distribution_class=Categorical,
-    )
-    return actor, ValueOperator(value, in_keys=["observation"])
+    return tabular_actor_critic(LOGITS, values)
 
 
 def samples(returns: torch.Tensor = RETURNS) -> TensorDict:

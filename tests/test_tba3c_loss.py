@@ -6,9 +6,9 @@ import math
 
 import pytest
 import torch
+from tabular import tabular_actor_critic
 from tensordict import TensorDict
 from tensordict.nn import TensorDictModule
-from torch import nn
 from torch.distributions import Categorical
 
 from torchrl_saev.functional import paper_value_transform
@@ -40,19 +40,7 @@ def h_inv(x: torch.Tensor) -> torch.Tensor:
 
 
 def tabular_modules() -> tuple[TensorDictModule, TensorDictModule]:
-    from torchrl.modules import ProbabilisticActor, ValueOperator
-
-    policy = nn.Linear(5, 3, bias=False)
-    value = nn.Linear(5, 1, bias=False)
-    with torch.no_grad():
-        policy.weight.copy_(LOGITS.T)
-        value.weight.copy_(VALUES[None])
-    actor = ProbabilisticActor(
-        TensorDictModule(policy, in_keys=["observation"], out_keys=["logits"]),
-        in_keys=["logits"],
-        distribution_class=Categorical,
-    )
-    return actor, ValueOperator(value, in_keys=["observation"])
+    return tabular_actor_critic(LOGITS, VALUES)
 
 
 def batch(terminated=(), truncated=()) -> TensorDict:
