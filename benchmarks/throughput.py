@@ -10,7 +10,15 @@
 - ``full_loop_vs_floor``: the full loop's agent steps/s over the floor's samples/s
   (each agent step costs one learner sample plus one actor forward).
 
-Usage: ``python benchmarks/throughput.py [--steps 20000] [--workers 1]``
+``--optim-kind`` (``tf`` or ``torch``) is the RMSProp of the learner and the full loop.
+``--compare-optim N`` measures only the learner and the optimizer step alone, with
+each kind, interleaved N times (the machine may be shared and its load drifts), and
+prints the best of N of each: ``learner_samples_per_s_{tf,torch}``,
+``learner_tf_vs_torch`` and ``step_ms_{tf,torch}_{compiled,eager}`` (one RMSProp step
+of the 88x88 network's parameters, without the gradient clipping).
+
+Usage: ``python benchmarks/throughput.py [--steps 20000] [--workers 1] [--optim-kind tf]
+[--compare-optim 5]``
 """
 
 from __future__ import annotations
@@ -34,6 +42,7 @@ from torchrl_saev.objectives import TBA3CLoss
 from torchrl_saev.train import CONF_DIR, run
 from torchrl_saev.training.a3c_learner import A3CLearner
 from torchrl_saev.training.global_network import GlobalNetwork
+from torchrl_saev.training.optim import OPTIMIZERS, CompiledStep, make_optimizer
 
 T_MAX = 20
 NUM_ACTIONS = 6
@@ -70,11 +79,14 @@ def fake_segment() -> TensorDict:
     )
 
 
-def learner_samples_per_s(updates: int) -> float:
+def learner_samples_per_s(updates: int, kind: str) -> float:
+    # each compiled step guards on its optimizer object, and the compiled versions of
+    # torch's shared step wrapper are capped: forget the previous measurements' ones
+    torch._dynamo.reset()
     modules = make_a3c_modules(NUM_ACTIONS)
     loss = TBA3CLoss(modules.actor, modules.critic, value_transform=paper_value_transform())
     learner = A3CLearner(
-        loss, GlobalNetwork.from_config(modules.network.parameters(), _optim_cfg())
+        loss, GlobalNetwork.from_config(modules.network.parameters(), _optim_cfg(kind))
     )
     segment = fake_segment()
     for _ in range(3):  # warm-up (and compilation of the optimizer step)
@@ -98,12 +110,47 @@ def floor_samples_per_s(iterations: int) -> float:
     return iterations * T_MAX / (time.perf_counter() - start)
 
 
-def _optim_cfg():
+def optimizer_step_ms(steps: int, kind: str, compiled: bool) -> float:
+    torch._dynamo.reset()  # as in learner_samples_per_s
+    params = [p for p in make_a3c_modules(NUM_ACTIONS).network.parameters() if p.requires_grad]
+    optimizer = make_optimizer(params, _optim_cfg(kind, compile_step=compiled))
+    step = CompiledStep(optimizer) if compiled else optimizer.step
+    for p in params:
+        p.grad = 1e-3 * torch.randn_like(p)
+    for _ in range(3):  # warm-up (and compilation)
+        step()
+    start = time.perf_counter()
+    for _ in range(steps):
+        step()
+    return 1e3 * (time.perf_counter() - start) / steps
+
+
+def compare_optimizers(repeats: int, updates: int) -> dict:
+    """The learner and the optimizer step with each ``optim.kind``, best of ``repeats``."""
+    rates: dict[str, list[float]] = {kind: [] for kind in OPTIMIZERS}
+    step_ms: dict[str, list[float]] = {}
+    for _ in range(repeats):
+        for kind in OPTIMIZERS:
+            rates[kind].append(learner_samples_per_s(updates, kind))
+            for compiled in (True, False):
+                name = f"step_ms_{kind}_{'compiled' if compiled else 'eager'}"
+                step_ms.setdefault(name, []).append(optimizer_step_ms(updates, kind, compiled))
+    result = {f"learner_samples_per_s_{kind}": max(rates[kind]) for kind in OPTIMIZERS}
+    result["learner_tf_vs_torch"] = (
+        result["learner_samples_per_s_tf"] / result["learner_samples_per_s_torch"]
+    )
+    result.update({name: min(times) for name, times in step_ms.items()})
+    result["repeats"] = repeats
+    return result
+
+
+def _optim_cfg(kind: str, compile_step: bool = True):
     with initialize_config_dir(config_dir=CONF_DIR, version_base=None):
-        return compose("config").optim
+        overrides = [f"optim.kind={kind}", f"optim.compile_step={compile_step}"]
+        return compose("config", overrides=overrides).optim
 
 
-def full_loop(steps: int, workers: int) -> dict:
+def full_loop(steps: int, workers: int, optim_kind: str) -> dict:
     with tempfile.TemporaryDirectory() as tmp:
         with initialize_config_dir(config_dir=CONF_DIR, version_base=None):
             cfg = compose(
@@ -115,6 +162,7 @@ def full_loop(steps: int, workers: int) -> dict:
                     f"run_dir={tmp}",
                     f"total_steps={steps}",
                     f"collector.num_workers={workers}",
+                    f"optim.kind={optim_kind}",
                     "eval.at_start=false",
                     f"eval.interval={10 * steps}",
                     "eval.steps=100",
@@ -142,15 +190,27 @@ def main() -> None:
     parser.add_argument("--workers", type=int, default=1, help="collector.num_workers")
     parser.add_argument("--env-steps", type=int, default=3_000)
     parser.add_argument("--updates", type=int, default=100)
+    parser.add_argument("--optim-kind", choices=sorted(OPTIMIZERS), default="tf")
+    parser.add_argument(
+        "--compare-optim",
+        type=int,
+        metavar="N",
+        help="only compare the learner with each optim.kind, best of N interleaved runs",
+    )
     args = parser.parse_args()
+    machine = f"{platform.machine()}, {torch.get_num_threads()} threads, torch {torch.__version__}"
+    if args.compare_optim:
+        result = {"machine": machine, **compare_optimizers(args.compare_optim, args.updates)}
+        print(json.dumps(result, indent=2))
+        return
     result = {
-        "machine": f"{platform.machine()}, {torch.get_num_threads()} threads, torch "
-        f"{torch.__version__}",
+        "machine": machine,
+        "optim_kind": args.optim_kind,
         "env_steps_per_s": env_steps_per_s(args.env_steps),
-        "learner_samples_per_s": learner_samples_per_s(args.updates),
+        "learner_samples_per_s": learner_samples_per_s(args.updates, args.optim_kind),
         "floor_samples_per_s": floor_samples_per_s(args.updates),
     }
-    result.update(full_loop(args.steps, args.workers))
+    result.update(full_loop(args.steps, args.workers, args.optim_kind))
     result["full_loop_frames_per_s"] = 4 * result["full_loop_steps_per_s"]
     result["full_loop_vs_floor"] = result["full_loop_steps_per_s"] / result["floor_samples_per_s"]
     print(json.dumps(result, indent=2))

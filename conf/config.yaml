@@ -35,9 +35,10 @@ loss:
   reward_shift: 0.0         # the authors' code option: r + c*sign(r) (1.89 or 2.0); 0 = off
 
 optim:
+  kind: tf                  # tf: the authors' tf.train.RMSPropOptimizer; torch: torch.optim.RMSprop (earlier versions)
   lr: 7.0e-4
   alpha: 0.99               # RMSProp decay
-  eps: 1.0e-5               # Pong uses 1e-4 (exp/pong.yaml)
+  eps: ${saev.per_game:${game},optim.eps,1.0e-5}  # 1e-5, Pong's 1e-4 (torchrl_saev/game_settings.py)
   momentum: 0.0
   max_grad_norm: 0.5
   anneal_lr: true           # linearly to 0 over total_steps
@@ -47,7 +48,10 @@ eval:
   interval: 1_000_000       # agent steps between testing scores
   steps: 125_000            # agent steps of play per testing score (sampled actions)
   at_start: true            # testing score at step 0 (after transfer)
-  num_envs: 4               # games played side by side; eval.steps is their total
+  num_envs: 1               # the authors' one testing env (one unfinished game dropped); n > 1
+                            # plays n games side by side sharing eval.steps (biased against long games)
+  background: true          # play the test in its own process on a snapshot of that step's weights
+                            # while training goes on; false: in the trainer's thread, blocking
 
 logger:
   backend: csv              # csv | tensorboard
@@ -60,7 +64,7 @@ checkpoint:
 demos:
   root: null                # default: $TORCHRL_SAEV_DATA or ~/.cache/torchrl_saev/atari_human_demo
   download: true
-  episodes: null            # null = the paper's ids for the game
+  episodes: ${saev.per_game:${game},demos.episodes,null}  # the paper's ids; other games: set them
 
 hydra:
   run:

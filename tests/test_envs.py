@@ -19,6 +19,7 @@ from torchrl_saev.envs import (
     make_vector_atari_env,
     minimal_action_set,
 )
+from torchrl_saev.envs.atari import FIRE, NOOP, make_gym_atari_env
 from torchrl_saev.envs.games import gym_id
 
 torch.set_num_threads(1)
@@ -105,10 +106,65 @@ def test_seed_fixes_noops_and_rollouts():
     n0, pixels0 = first_frames(0)
     n0_again, pixels0_again = first_frames(0)
     n1, _ = first_frames(1)
-    # noops then one 4-frame FIRE step; seed 0 draws 26 noops, seed 1 draws 15
-    assert (n0, n1) == (26 + 4, 15 + 4)
+    # noops, then a 4-frame FIRE step and a 4-frame RIGHT step; seed 0 draws 26 noops, seed 1 15
+    assert (n0, n1) == (26 + 8, 15 + 8)
     assert n0 == n0_again
     assert torch.equal(pixels0, pixels0_again)
+
+
+class RecordingALE:
+    """The env's ALE, recording the ALE action of every frame it plays."""
+
+    def __init__(self, ale):
+        self.ale = ale
+        self.actions: list[int] = []
+
+    def act(self, action: int) -> float:
+        self.actions.append(int(action))
+        return self.ale.act(action)
+
+    def __getattr__(self, name: str):
+        return getattr(self.ale, name)
+
+
+def _recorded_reset(env) -> list[int]:
+    ale = env._ale = RecordingALE(env._ale)
+    env.reset()
+    env._ale = ale.ale
+    return ale.actions
+
+
+def _reset_steps(game: str) -> list[int]:
+    """ALE actions after the no-ops: the authors' FireResetEnv presses env actions 1
+    (FIRE) and 2 (RIGHT, ALE id 3, in Pong and Breakout), 4 frames each."""
+    actions = minimal_action_set(game)
+    return [FIRE] * 4 + [actions[2]] * 4 if actions[1] == FIRE else []
+
+
+@pytest.mark.parametrize(
+    ("game", "fires"), [("Pong", True), ("Breakout", True), ("MsPacman", False)]
+)
+def test_a_new_game_fires_then_plays_action_2_as_the_authors_fire_reset(game, fires):
+    env = make_gym_atari_env(game, noop_max=5)
+    env.reset(seed=0)
+    fire = _reset_steps(game)
+    assert bool(fire) == fires and (not fires or fire[-1] == 3)
+    played = _recorded_reset(env)
+    noops = len(played) - len(fire)
+    assert 1 <= noops <= 5 and played == [NOOP] * noops + fire
+
+
+@pytest.mark.parametrize("game", ["Breakout", "MsPacman"])
+def test_a_lost_life_plays_a_noop_step_then_the_fire_reset(game):
+    env = make_gym_atari_env(game, noop_max=5)
+    env.reset(seed=0)
+    for _ in range(2000):  # standing still loses a life
+        *_, terminated, _, info = env.step(0)
+        if terminated:
+            break
+    assert terminated and not info["game_over"][0]
+    # the authors' EpisodicLifeEnv plays one no-op step, their FireResetEnv wraps it
+    assert _recorded_reset(env) == [NOOP] * 4 + _reset_steps(game)
 
 
 def test_life_loss_is_terminal_but_the_game_goes_on():
@@ -187,8 +243,10 @@ def test_bad_arguments_name_the_value():
 
 
 def test_vector_env_seeds_and_batch_shape():
+    check_env_specs(make_vector_atari_env("Pong", 3, seed=10, input_size=84))
+    # a fresh one: check_env_specs' resets draw no-op counts, and how far the reset's
+    # RIGHT step moves Pong's paddle depends on the no-ops before it
     vector = make_vector_atari_env("Pong", 3, seed=10, input_size=84)
-    check_env_specs(vector)
     assert vector.batch_size == (3,)
     td = vector.rollout(5, _constant_policy(0))
     assert td["pixels"].shape == (3, 5, 4, 84, 84)

@@ -12,6 +12,7 @@ from pathlib import Path
 import pytest
 import torch
 from hydra import compose, initialize_config_dir
+from omegaconf import open_dict
 
 from torchrl_saev import pretrain as pt
 from torchrl_saev.checkpoint import load_checkpoint
@@ -156,6 +157,33 @@ def test_cache_key_covers_what_changes_the_weights(tmp_path):
     assert pt.cache_path(config(tmp_path, "pretrain=sl", "algo=a3c")) == pt.cache_path(
         config(tmp_path, "pretrain=sl")
     )
+
+
+def without_reduction(cfg):
+    """``cfg`` as stored by versions without ``pretrain.reconstruction_reduction``."""
+    cfg = cfg.copy()
+    with open_dict(cfg):
+        del cfg.pretrain.reconstruction_reduction
+    return cfg
+
+
+def test_reconstruction_reduction_is_hashed_only_with_reconstruction(tmp_path):
+    for variant in ("sl", "sl_v"):
+        cfg = config(tmp_path, f"pretrain={variant}")
+        # the caches of earlier versions stay valid, whichever reduction is set
+        assert pt.cache_path(cfg) == pt.cache_path(without_reduction(cfg)), variant
+        summed = config(tmp_path, f"pretrain={variant}", "pretrain.reconstruction_reduction=sum")
+        assert pt.cache_path(summed) == pt.cache_path(cfg), variant
+    for variant in ("sl_v_ae", "ae"):
+        cfg = config(tmp_path, f"pretrain={variant}")
+        summed = config(tmp_path, f"pretrain={variant}", "pretrain.reconstruction_reduction=sum")
+        assert pt.cache_path(summed) != pt.cache_path(cfg), variant
+        assert pt.cache_path(without_reduction(cfg)) != pt.cache_path(cfg), variant
+    # a run stored before the option existed resumes with the sum it was trained with
+    old = without_reduction(config(tmp_path, "pretrain=ae"))
+    assert pt.build_pretrainer(old, num_actions=9).loss.reconstruction_reduction == "sum"
+    new = config(tmp_path, "pretrain=ae")
+    assert pt.build_pretrainer(new, num_actions=9).loss.reconstruction_reduction == "mean"
 
 
 def test_returns_are_in_the_learners_space(tmp_path):

@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import math
 
+import numpy as np
 import pytest
 import torch
 from tensordict import TensorDict
@@ -80,8 +81,8 @@ def test_values_against_hand_computation(variant):
         "ae": {},
     }
     expected["sl_v_ae"] = dict(expected["sl_v"])
-    # reconstruction 0.5 everywhere vs targets 0, 1, 0.2 over 4*8*8 = 256 pixels
-    recon = (0.5 * 256 * 0.25 + 0.5 * 256 * 0.25 + 0.5 * 256 * 0.09) / 3
+    # reconstruction 0.5 everywhere vs targets 0, 1, 0.2: the same error at every pixel
+    recon = (0.5 * 0.25 + 0.5 * 0.25 + 0.5 * 0.09) / 3
     for name in ("sl_v_ae", "ae"):
         expected[name]["loss_reconstruction"] = recon
     expected = {**expected[variant], "loss_l2": 0.0}
@@ -104,7 +105,40 @@ def test_weights_scale_terms():
     )(batch())
     assert out["loss_supervised"].item() == pytest.approx(2.0 * 2 * math.log(2.0), rel=1e-5)
     assert out["loss_value"].item() == pytest.approx(0.005 * 0.875, rel=1e-5)
-    assert out["loss_reconstruction"].item() == pytest.approx(0.1 * 75.52 / 3, rel=1e-5)
+    assert out["loss_reconstruction"].item() == pytest.approx(0.1 * 0.295 / 3, rel=1e-5)
+
+
+def full_size_batch():
+    """A fresh 88x88 network and decoder, random frames, and the decoder's output on them."""
+    torch.manual_seed(0)
+    modules = make_a3c_modules(num_actions=3)
+    decoder = make_decoder(modules)
+    td = TensorDict({"pixels": torch.randint(0, 256, (3, 4, 88, 88), dtype=torch.uint8)}, [3])
+    with torch.no_grad():
+        recon = decoder(modules.actor(td.copy()))["reconstruction"].double().numpy()
+    return modules, decoder, td, recon
+
+
+@pytest.mark.parametrize("reduction", ["mean", "sum"])
+def test_reconstruction_against_numpy(reduction):
+    modules, decoder, td, recon = full_size_batch()
+    target = td["pixels"].numpy().astype(np.float64) / 255.0
+    squared = (recon - target) ** 2
+    per_sample = squared.mean(axis=(1, 2, 3)) if reduction == "mean" else squared.sum((1, 2, 3))
+    expected = (0.5 * per_sample).mean()
+    loss = make_loss(modules, decoder, "ae", l2=0.0, reconstruction_reduction=reduction)
+    assert loss(td)["loss_reconstruction"].item() == pytest.approx(expected, rel=1e-5)
+
+
+def test_sum_is_the_mean_times_the_inputs_per_sample():
+    modules, decoder, td, _ = full_size_batch()
+    terms = {
+        reduction: make_loss(modules, decoder, "ae", reconstruction_reduction=reduction)(td)
+        for reduction in ("mean", "sum")
+    }
+    ratio = terms["sum"]["loss_reconstruction"] / terms["mean"]["loss_reconstruction"]
+    assert ratio.item() == pytest.approx(4 * 88 * 88, rel=1e-6)
+    assert terms["sum"]["loss_l2"] == terms["mean"]["loss_l2"]
 
 
 @pytest.mark.parametrize(
@@ -207,6 +241,10 @@ def test_bad_arguments():
         SAEVLoss(modules.actor, modules.critic, None)
     with pytest.raises(ValueError, match="critic_network"):
         SAEVLoss(modules.actor, None, decoder)
+    with pytest.raises(
+        ValueError, match=r"reconstruction_reduction='none', expected one of \('mean', 'sum'\)"
+    ):
+        SAEVLoss(modules.actor, modules.critic, decoder, reconstruction_reduction="none")
 
 
 @pytest.mark.parametrize(

@@ -10,6 +10,7 @@ from cartpole import cartpole_env, cartpole_parts
 from hydra import compose, initialize_config_dir
 
 from torchrl_saev.train import CONF_DIR
+from torchrl_saev.training.testing_score import TorchRLTesting
 from torchrl_saev.training.trainer import Trainer
 
 
@@ -24,6 +25,9 @@ def test_a3c_reaches_150_on_cartpole(tmp_path):
                 "algo=a3c",
                 "total_steps=60000",
                 "optim.lr=1e-3",
+                # the paper's optim.kind=tf starts from a mean square of 1, so its first
+                # hundreds of steps are tiny: best 132 in these 60k steps (lr 1e-2 diverges)
+                "optim.kind=torch",
                 "collector.num_actors=8",
                 "collector.num_workers=2",
                 "eval.interval=10000",
@@ -33,8 +37,9 @@ def test_a3c_reaches_150_on_cartpole(tmp_path):
                 "logger.log_interval=5000",
             ],
         )
-    trainer = Trainer(cfg, cartpole_parts())
-    trainer.train(cartpole_env(num_envs=6, seed=123))
+    parts = cartpole_parts()
+    parts.testing = TorchRLTesting(cartpole_env, 6, 123, game_over_key=parts.game_over_key)
+    Trainer(cfg, parts).train()
     with open(tmp_path / "scores.csv") as f:
         rows = list(csv.DictReader(f))
     assert [int(r["step"]) for r in rows][:1] == [10000]

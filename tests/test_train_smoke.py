@@ -21,6 +21,8 @@ def train(*overrides: str, cwd) -> None:
 
 
 def scores(run_dir) -> list[dict]:
+    if not (run_dir / "scores.csv").exists():  # the first test may still be playing
+        return []
     with open(run_dir / "scores.csv") as f:
         return list(csv.DictReader(f))
 

@@ -139,6 +139,7 @@ def test_compiled_rmsprop_step_matches_eager_while_the_lr_anneals():
     reference = copy.deepcopy(model)
     cfg = OmegaConf.create(
         {
+            "kind": "torch",
             "lr": 7e-4,
             "alpha": 0.99,
             "eps": 1e-5,

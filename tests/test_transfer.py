@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import warnings
 
+import numpy as np
 import pytest
 import torch
 
@@ -68,7 +69,8 @@ def test_fc3_skipped_with_a_warning_when_value_untrained(tmp_path):
     ckpt = checkpoint(value_trained=False)
     path = save_checkpoint(ckpt, tmp_path / "sl.pt")
     with pytest.warns(UserWarning, match="fc3 not pre-trained"):
-        copied = load_pretrained(target.network, path, "all")  # a path and a bare network
+        # a path and a bare network; fc2 copied as is (its rescaling is tested below)
+        copied = load_pretrained(target.network, path, "all", normalize=False)
     assert copied == ["conv1", "conv2", "conv3", "fc1", "fc2"]
     assert_layers(target.network, before, ckpt, copied)
 
@@ -117,3 +119,63 @@ def test_other_network_and_mode_errors():
         )
     with pytest.raises(ValueError, match="unknown transfer mode 'fc'"):
         load_pretrained(target, checkpoint(), "fc")
+
+
+def fc2_of(ckpt):
+    return (ckpt["network"]["fc2.weight"].numpy(), ckpt["network"]["fc2.bias"].numpy())
+
+
+def sl_checkpoint():
+    """[SL]: the policy head trained, the value head not; a non-zero fc2 bias, as training
+    leaves it (the fresh initialisation has a zero bias)."""
+    ckpt = checkpoint(value_trained=False)
+    ckpt["network"]["fc2.bias"] = torch.tensor([0.5, -2.0, 1.0])
+    return ckpt
+
+
+@pytest.mark.parametrize(
+    "value_trained,setting,rescaled",
+    [(False, "auto", True), (True, "auto", False), (True, True, True), (False, False, False)],
+)
+def test_fc2_rescaled_as_the_authors_did(value_trained, setting, rescaled, caplog):
+    ckpt = sl_checkpoint() if not value_trained else checkpoint()
+    ckpt["network"]["fc2.bias"] = torch.tensor([0.5, -2.0, 1.0])
+    weight, bias = fc2_of(ckpt)
+    target = make_a3c_modules(3, input_size=SIZE)
+    with caplog.at_level("INFO", logger="torchrl_saev.transfer"), warnings.catch_warnings():
+        warnings.simplefilter("ignore")  # fc3 is skipped after [SL]
+        load_pretrained(target, ckpt, "all", normalize=setting)
+    fc2 = target.network.fc2
+    if rescaled:
+        expected_weight = weight / np.abs(weight).max()
+        expected_bias = np.array([0.25, -1.0, 0.5])
+        assert np.abs(fc2.weight.detach().numpy()).max() == pytest.approx(1.0)
+    else:
+        expected_weight, expected_bias = weight, bias
+    np.testing.assert_allclose(fc2.weight.detach().numpy(), expected_weight, rtol=1e-6)
+    np.testing.assert_allclose(fc2.bias.detach().numpy(), expected_bias, rtol=1e-6)
+    assert ("rescaled fc2" in caplog.text) == rescaled
+
+
+def test_fc2_zero_bias_is_left_as_is():
+    ckpt = checkpoint(value_trained=False)  # the fresh fc2 bias is all zeros
+    target = make_a3c_modules(3, input_size=SIZE)
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore")
+        load_pretrained(target, ckpt, "all")
+    assert torch.equal(target.network.fc2.bias, torch.zeros(3))
+    assert target.network.fc2.weight.abs().max().item() == pytest.approx(1.0)
+
+
+def test_fc2_not_rescaled_when_not_transferred():
+    ckpt = sl_checkpoint()
+    target = make_a3c_modules(3, input_size=SIZE)
+    before = target.network.fc2.weight.detach().clone()
+    load_pretrained(target, ckpt, "no_fc", normalize=True)
+    assert torch.equal(target.network.fc2.weight, before)
+
+
+def test_bad_normalize_setting():
+    target = make_a3c_modules(3, input_size=SIZE)
+    with pytest.raises(ValueError, match="transfer.normalize_fc2='yes'"):
+        load_pretrained(target, checkpoint(), "all", normalize="yes")

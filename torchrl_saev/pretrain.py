@@ -85,6 +85,9 @@ def demo_episodes(cfg: DictConfig) -> list[int]:
 def pretrain_key(cfg: DictConfig) -> dict[str, Any]:
     """Everything that determines the pre-trained weights (the cache key's content)."""
     settings = OmegaConf.to_container(cfg.pretrain, resolve=True)
+    # only the autoencoder term reads it, so [SL]/[SL+V] caches from before it existed stay valid
+    if not settings["reconstruction"]:
+        settings.pop("reconstruction_reduction", None)
     key = {
         "game": resolve_game(cfg.game),
         "seed": int(cfg.seed),
@@ -249,6 +252,8 @@ def build_pretrainer(cfg: DictConfig, num_actions: int) -> Pretrainer:
         supervised_weight=float(p.supervised_weight),
         value_weight=float(p.value_weight),
         reconstruction_weight=float(p.reconstruction_weight),
+        # a config stored before this key existed (resume=...) was trained with the sum
+        reconstruction_reduction=str(p.get("reconstruction_reduction", "sum")),
         l2=float(p.l2),
     )
     params = list(modules.network.parameters())

@@ -66,7 +66,9 @@ def transfer_pretrained(cfg: DictConfig, modules) -> list[str]:
     game = resolve_game(cfg.game)
     if checkpoint.get("game") != game:
         raise TransferError(f"{path} was pre-trained on {checkpoint.get('game')}, not {game}")
-    copied = load_pretrained(modules, checkpoint, mode=cfg.transfer.mode)
+    copied = load_pretrained(
+        modules, checkpoint, mode=cfg.transfer.mode, normalize=cfg.transfer.normalize_fc2
+    )
     log.info("transferred %s from %s", ", ".join(copied), path)
     return copied
 
@@ -92,7 +94,7 @@ def load_demonstrations(cfg: DictConfig, sil) -> int:
 
 def run(cfg: DictConfig):
     """Builds everything from ``cfg`` and trains; returns the final :class:`TestingScore`."""
-    from torchrl_saev.training.atari_parts import build_modules, build_parts, env_maker
+    from torchrl_saev.training.atari_parts import build_modules, build_parts
     from torchrl_saev.training.global_network import GlobalNetwork
     from torchrl_saev.training.trainer import Trainer
 
@@ -110,12 +112,7 @@ def run(cfg: DictConfig):
         torch.manual_seed(cfg.seed + 1)
     if parts.sil is not None and cfg.algo.sil.load_demos and len(parts.sil.memory) == 0:
         load_demonstrations(cfg, parts.sil)  # a resumed run without a saved memory too
-    testing = env_maker(cfg, testing=True)
-    eval_env = testing(num_envs=cfg.eval.num_envs, seed=cfg.seed + 10_000)
-    try:
-        return trainer.train(eval_env)
-    finally:
-        eval_env.close()
+    return trainer.train()
 
 
 @hydra.main(config_path="../conf", config_name="config", version_base=None)

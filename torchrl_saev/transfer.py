@@ -7,6 +7,15 @@ Two modes, the paper's:
   initialisation (and fc2 too after [AE], which does not train it), with a
   warning.
 - ``"no_fc"``: conv1-3 and fc1; fc2 and fc3 keep their fresh initialisation.
+
+After pre-training without the value term ([SL]), the supervised loss alone drives
+fc2 towards a near-deterministic policy (~97% training accuracy on Pong within a
+few thousand updates), which A3C's entropy bonus and advantages then have to undo.
+The authors' code (``a3c/game_ac_network.py``, ``load_transfer_model``) therefore
+rescales a transferred fc2 before A3C starts: its weights divided by their largest
+absolute value, its bias by its own. :func:`normalize_fc2` does the same;
+``normalize_fc2="auto"`` applies it exactly when the authors' code did: fc2 was
+transferred and the value head was not pre-trained.
 """
 
 from __future__ import annotations
@@ -28,6 +37,9 @@ TRANSFER_LAYERS = {
     "all": ("conv1", "conv2", "conv3", "fc1", "fc2", "fc3"),
     "no_fc": ("conv1", "conv2", "conv3", "fc1"),
 }
+
+
+NORMALIZE_FC2 = ("auto", True, False)
 
 
 class TransferError(ValueError):
@@ -78,10 +90,44 @@ def _check_input(network: A3CNetwork, checkpoint: Mapping[str, Any]) -> None:
         )
 
 
+def normalize_fc2(network: A3CNetwork) -> tuple[float, float]:
+    """Divides fc2's weight by its largest absolute value and its bias by its own, in place.
+
+    Returns the two divisors. A bias that is all zeros is left as it is (the
+    authors' division would turn it into NaNs).
+    """
+    fc2 = network.layer("fc2")
+    with torch.no_grad():
+        weight_scale = float(fc2.weight.abs().max())
+        bias_scale = float(fc2.bias.abs().max())
+        if weight_scale > 0:
+            fc2.weight.div_(weight_scale)
+        if bias_scale > 0:
+            fc2.bias.div_(bias_scale)
+    return weight_scale, bias_scale
+
+
+def wants_fc2_normalized(
+    setting: str | bool, copied: list[str] | tuple[str, ...], pretrain_info: Mapping[str, Any]
+) -> bool:
+    """Whether ``transfer.normalize_fc2`` (``"auto"``, ``True`` or ``False``) rescales fc2
+    after the layers ``copied`` were transferred from a pre-training ``pretrain_info``."""
+    if setting not in NORMALIZE_FC2:
+        raise ValueError(f"transfer.normalize_fc2={setting!r}; expected one of auto, true, false")
+    if "fc2" not in copied:
+        if setting is True:
+            logger.warning("transfer.normalize_fc2=true: fc2 was not transferred, nothing rescaled")
+        return False
+    if setting == "auto":
+        return not pretrain_info.get("value_trained", True)
+    return bool(setting)
+
+
 def load_pretrained(
     modules: A3CModules | A3CNetwork,
     checkpoint: str | os.PathLike | Mapping[str, Any],
     mode: str = "all",
+    normalize: str | bool = "auto",
 ) -> list[str]:
     """Copies the pre-trained layers of ``checkpoint`` into ``modules``' network.
 
@@ -91,6 +137,9 @@ def load_pretrained(
         checkpoint: a path to a checkpoint written by
             :func:`torchrl_saev.pretrain.run_pretraining`, or that checkpoint loaded.
         mode: ``"all"`` or ``"no_fc"`` (see the module docstring).
+        normalize: rescale fc2 after copying it (:func:`normalize_fc2`): ``"auto"``
+            when the value head was not pre-trained (the authors' rule), or ``True`` /
+            ``False``.
 
     Returns:
         The names of the layers copied, e.g. ``["conv1", "conv2", "conv3", "fc1"]``.
@@ -118,7 +167,9 @@ def load_pretrained(
         checkpoint = load_checkpoint(checkpoint)
     source = _network_state(checkpoint)
     _check_input(network, checkpoint)
-    layers = transfer_layers(mode, checkpoint.get("pretrain", {}))
+    info = checkpoint.get("pretrain", {})
+    layers = transfer_layers(mode, info)
+    rescale = wants_fc2_normalized(normalize, layers, info)
     # check every layer before copying any, so a mismatch leaves the network untouched
     pairs = []
     for layer in layers:
@@ -139,4 +190,9 @@ def load_pretrained(
         for param, value in pairs:
             param.copy_(value)
     logger.info("transferred %s (mode %r)", ", ".join(layers), mode)
+    if rescale:
+        weight_scale, bias_scale = normalize_fc2(network)
+        logger.info(
+            "rescaled fc2 as the authors did: weight / %.4g, bias / %.4g", weight_scale, bias_scale
+        )
     return list(layers)

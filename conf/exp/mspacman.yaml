@@ -10,5 +10,3 @@ game: MsPacman
 algo:
   sil:
     load_demos: true
-demos:
-  episodes: [1, 2, 3, 4, 5, 6, 7, 8]

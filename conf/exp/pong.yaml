@@ -7,10 +7,6 @@ defaults:
   - override /transfer: all
 
 game: Pong
-optim:
-  eps: 1.0e-4               # Table 2: Pong's RMSProp epsilon
 algo:
   sil:
     load_demos: true
-demos:
-  episodes: [1, 2, 3, 4, 5, 6]

@@ -11,5 +11,3 @@ eval:
   at_start: false
 logger:
   log_interval: 500
-optim:
-  eps: 1.0e-4

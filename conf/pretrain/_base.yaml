@@ -2,6 +2,8 @@
 supervised_weight: 1.0
 value_weight: 1.0
 reconstruction_weight: 1.0
+reconstruction_reduction: mean  # per sample, the mean over its 88x88x4 inputs (authors' code);
+                                # sum: earlier versions of this library, 30,976x larger
 l2: 1.0e-5                 # Table 2: on the weights of the trained layers (not biases, not the decoder)
 lr: 5.0e-4                 # Adam (Table 2)
 eps: 1.0e-5

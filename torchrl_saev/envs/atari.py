@@ -2,12 +2,20 @@
 
 One agent step repeats the action for 4 ALE frames and sums the rewards; the
 observation is ``frames.observe`` of the last two frames (max, RGB2GRAY, area
-resize to 84), resized to ``input_size`` and stacked ``frame_stack`` deep. A reset
-plays 1..``noop_max`` single no-op frames and then one FIRE step where the game has
-FIRE. With ``episodic_life`` a lost life is ``terminated`` for learning while the game
-goes on; besides ``"pixels"`` the env reports ``"episode_score"`` (the whole game's raw
-score, valid where ``"game_over"`` is set), ``"game_over"`` and ``"lives"``, so testing
-scores are always over whole games.
+resize to 84), resized to ``input_size`` and stacked ``frame_stack`` deep.
+
+A new game starts with 1..``noop_max`` single no-op frames, the reset after a lost
+life with one no-op step. Then, where the game has FIRE, a reset plays a FIRE step
+and a step of the game's action 2 (its minimal set's index 2: RIGHT in Pong and
+Breakout), as the authors' FireResetEnv does; it wraps their EpisodicLifeEnv, so
+this follows every life loss too, and a FIRE or action-2 step that ends the game
+(or, with episodic life, a life) is followed by the reset it wraps: a new game, or
+the no-op step.
+
+With ``episodic_life`` a lost life is ``terminated`` for learning while the game
+goes on; besides ``"pixels"`` the env reports ``"episode_score"`` (the whole game's
+raw score, valid where ``"game_over"`` is set), ``"game_over"`` and ``"lives"``, so
+testing scores are always over whole games.
 
 Why a ``gymnasium.Wrapper`` under TorchRL's ``GymWrapper`` and not TorchRL transforms:
 the per-frame work (skip, max, grey, resize, stack, no-ops, FIRE, episodic life) ran at
@@ -70,7 +78,8 @@ class AtariFrames(gym.Wrapper):
             raise ValueError(f"atari.py: noop_max must be >= 0, got {noop_max}")
         self._ale = env.unwrapped.ale
         self._actions = minimal_action_set(game)
-        self._has_fire = FIRE in self._actions
+        # the authors' FireResetEnv asserts these; every ALE game with FIRE has them
+        self._fire_reset = len(self._actions) >= 3 and self._actions[1] == FIRE
         self._input_size = input_size
         self._frame_stack = frame_stack
         self._episodic_life = episodic_life
@@ -133,6 +142,10 @@ class AtariFrames(gym.Wrapper):
         return {"pixels": self._stack}, reward, terminated, truncated, self._info(game_over)
 
     def _start_game(self) -> None:
+        self._noops()
+        self._fire()
+
+    def _noops(self) -> None:
         self._score = 0.0
         noops = int(self._rng.integers(1, self._noop_max + 1)) if self._noop_max else 0
         for _ in range(noops):
@@ -142,7 +155,6 @@ class AtariFrames(gym.Wrapper):
         # the first observation is the last no-op frame alone (no earlier frame to max with)
         self._ale.getScreenRGB(self._screens[1])
         self._screens[0] = self._screens[1]
-        self._fire()
 
     def _continue_after_life_loss(self) -> None:
         self._repeat(NOOP)
@@ -150,8 +162,16 @@ class AtariFrames(gym.Wrapper):
 
     def _fire(self) -> None:
         # games like Breakout stay frozen until FIRE, after every life loss too
-        if self._has_fire and not self._ale.game_over():
-            self._repeat(FIRE)
+        if not self._fire_reset or self._ale.game_over():
+            return
+        for index in (1, 2):
+            lives = self._ale.lives()
+            self._repeat(self._actions[index])
+            if self._ale.game_over():
+                self._ale.reset_game()
+                self._noops()
+            elif self._episodic_life and 0 < self._ale.lives() < lives:
+                self._repeat(NOOP)
 
     def _repeat(self, ale_action: int) -> float:
         """Plays ``ale_action`` for ACTION_REPEAT frames, keeping the last two screens."""

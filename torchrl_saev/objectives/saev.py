@@ -18,6 +18,8 @@ from torchrl.objectives import LossModule
 
 from torchrl_saev.objectives.tba3c import like_value
 
+_REDUCTIONS = ("mean", "sum")
+
 
 class SAEVLoss(LossModule):
     r"""Pre-training loss on human demonstrations: [SL], [SL+V], [SL+V+AE] and [AE].
@@ -39,8 +41,12 @@ class SAEVLoss(LossModule):
       stopped. It is averaged over the whole batch (not over the samples with
       ``G > V`` as SIL does), as the authors' pre-training code did;
     - value: :math:`\frac{1}{B}\sum \tfrac12 (G - V(s))^2`, with no :math:`(\cdot)_+`;
-    - reconstruction: :math:`\frac{1}{B}\sum \tfrac12 \lVert D(F x) - x/255 \rVert^2`,
-      the squared error summed over pixels and stacked frames;
+    - reconstruction: :math:`\frac{1}{B}\sum \frac{1}{2N} \lVert D(F x) - x/255 \rVert^2`,
+      the squared error averaged over the ``N`` inputs of a sample (pixels and
+      stacked frames, 4 x 88 x 88 = 30,976), as the authors' code did. With
+      ``reconstruction_reduction="sum"`` (earlier versions of this library) it is
+      summed instead, :math:`\frac{1}{B}\sum \tfrac12 \lVert D(F x) - x/255 \rVert^2`,
+      ``N`` times larger;
     - L2: :math:`\lambda \cdot \tfrac12 \sum \lVert W \rVert^2` over the weights
       (not biases) of the trained layers, TensorFlow's ``tf.nn.l2_loss``
       convention. By default these are conv1-3 and fc1 (every variant trains the
@@ -72,6 +78,9 @@ class SAEVLoss(LossModule):
         supervised_weight, value_weight, reconstruction_weight: term weights. The
             paper gives none (1.0); the authors' code used a value weight of 0.5
             in [SL+V] and 0.005 in [SL+V+AE].
+        reconstruction_reduction: how a sample's squared reconstruction error is
+            reduced over its pixels and stacked frames: ``"mean"`` (the authors'
+            code) or ``"sum"`` (earlier versions of this library).
         l2: L2 regularisation weight (Table 2: 1e-5).
         l2_modules: modules whose weights (parameters with two or more
             dimensions) are L2-regularised, instead of the default above.
@@ -132,6 +141,7 @@ class SAEVLoss(LossModule):
         supervised_weight: float = 1.0,
         value_weight: float = 1.0,
         reconstruction_weight: float = 1.0,
+        reconstruction_reduction: str = "mean",
         l2: float = 1e-5,
         l2_modules: Iterable[nn.Module] | None = None,
     ):
@@ -143,6 +153,11 @@ class SAEVLoss(LossModule):
             raise ValueError(
                 "SAEVLoss(reconstruction=True) needs a decoder (hidden -> reconstruction)"
             )
+        if reconstruction_reduction not in _REDUCTIONS:
+            raise ValueError(
+                f"SAEVLoss: reconstruction_reduction={reconstruction_reduction!r}, "
+                f"expected one of {_REDUCTIONS}"
+            )
         super().__init__()
         self.actor_network = actor_network
         self.critic_network = critic_network
@@ -150,6 +165,7 @@ class SAEVLoss(LossModule):
         self.supervised = supervised
         self.value = value
         self.reconstruction = reconstruction
+        self.reconstruction_reduction = reconstruction_reduction
         self.register_buffer("supervised_weight", torch.tensor(float(supervised_weight)))
         self.register_buffer("value_weight", torch.tensor(float(value_weight)))
         self.register_buffer("reconstruction_weight", torch.tensor(float(reconstruction_weight)))
@@ -238,10 +254,12 @@ class SAEVLoss(LossModule):
                     f"SAEVLoss: reconstruction {tuple(recon.shape)} does not match "
                     f"{self.tensor_keys.pixels!r} {tuple(pixels.shape)}"
                 )
-            error = recon - pixels.to(recon.dtype) / 255.0
-            out["loss_reconstruction"] = (
-                self.reconstruction_weight * (0.5 * error.pow(2).flatten(1).sum(-1)).mean()
-            )
+            squared = (recon - pixels.to(recon.dtype) / 255.0).pow(2).flatten(1)
+            if self.reconstruction_reduction == "mean":
+                per_sample = squared.mean(-1)
+            else:
+                per_sample = squared.sum(-1)
+            out["loss_reconstruction"] = self.reconstruction_weight * (0.5 * per_sample).mean()
         out["loss_l2"] = self.l2 * 0.5 * sum(w.pow(2).sum() for w in self.regularised_weights())
         return TensorDict(out, batch_size=[])
 

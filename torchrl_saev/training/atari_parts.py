@@ -10,6 +10,7 @@ from omegaconf import DictConfig
 from torchrl.envs import EnvBase, TransformedEnv
 
 from torchrl_saev.envs import make_vector_atari_env, minimal_action_set, resolve_game
+from torchrl_saev.envs.atari import AtariFrames, make_gym_atari_env
 from torchrl_saev.functional import paper_value_transform
 from torchrl_saev.models import A3CModules, make_a3c_modules
 from torchrl_saev.objectives import SILLoss, TBA3CLoss
@@ -18,6 +19,7 @@ from torchrl_saev.training.episodes import EpisodeQueue
 from torchrl_saev.training.global_network import GlobalNetwork
 from torchrl_saev.training.reward_shift import RewardShift
 from torchrl_saev.training.sil_learner import SILLearner
+from torchrl_saev.training.testing_score import GymTesting, TorchRLTesting
 from torchrl_saev.training.trainer import TrainingParts
 
 SIL_MODES = ("async", "interleaved")
@@ -52,6 +54,17 @@ class AtariEnvMaker:
             env = TransformedEnv(env, RewardShift(self.reward_shift))
         return env
 
+    def gym_env(self) -> AtariFrames:
+        """One env of the same game as a plain gymnasium env (raw rewards: the testing
+        score never reads the learner's reward)."""
+        return make_gym_atari_env(
+            self.game,
+            input_size=self.input_size,
+            frame_stack=self.frame_stack,
+            episodic_life=self.episodic_life,
+            noop_max=self.noop_max,
+        )
+
 
 def learner_reward(reward: torch.Tensor, cfg: DictConfig) -> torch.Tensor:
     """Raw rewards as the actors' env hands them to the learners: ``sign(r)`` for plain
@@ -74,6 +87,16 @@ def env_maker(cfg: DictConfig, *, testing: bool = False) -> AtariEnvMaker:
         reward_shift=0.0 if testing else float(cfg.loss.reward_shift),
         device=str(cfg.device if testing else cfg.collector.device),
     )
+
+
+def testing_spec(cfg: DictConfig) -> GymTesting | TorchRLTesting:
+    """The paper's one testing env played batch-1 (``eval.num_envs=1``), else a batch of
+    ``eval.num_envs`` games sharing ``eval.steps``."""
+    seed = cfg.seed + 10_000
+    maker = env_maker(cfg, testing=True)
+    if cfg.eval.num_envs == 1:
+        return GymTesting(maker.gym_env, seed)
+    return TorchRLTesting(maker, cfg.eval.num_envs, seed)
 
 
 def value_transform(cfg: DictConfig):
@@ -141,4 +164,5 @@ def build_parts(cfg: DictConfig, modules: A3CModules, network: GlobalNetwork) ->
         loss_module=loss,
         make_env=env_maker(cfg),
         sil=sil,
+        testing=testing_spec(cfg),
     )

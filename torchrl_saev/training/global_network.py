@@ -20,7 +20,12 @@ from collections.abc import Callable, Iterable
 import torch
 from omegaconf import DictConfig
 
-from torchrl_saev.training.optim import CompiledStep, compiles_step, make_rmsprop
+from torchrl_saev.training.optim import (
+    CompiledStep,
+    compiles_step,
+    make_optimizer,
+    optimizer_kind,
+)
 
 
 class GlobalNetwork:
@@ -35,6 +40,8 @@ class GlobalNetwork:
     ):
         self.params = [p for p in params if p.requires_grad]
         self.optimizer = optimizer
+        # checkpoints store it: one kind's state would be misread by the other
+        self.optimizer_kind = optimizer_kind(optimizer)
         self._step = optimizer.step if step is None else step
         self.max_grad_norm = max_grad_norm
         self.lock = threading.RLock()
@@ -42,10 +49,10 @@ class GlobalNetwork:
 
     @classmethod
     def from_config(cls, params: Iterable[torch.nn.Parameter], cfg: DictConfig) -> GlobalNetwork:
-        """The paper's shared RMSProp (``cfg`` is the ``optim`` group), clipped at
-        ``max_grad_norm``, its step compiled when ``optim.compile_step`` allows."""
+        """The shared RMSProp of ``optim.kind`` (``cfg`` is the ``optim`` group), clipped
+        at ``max_grad_norm``, its step compiled when ``optim.compile_step`` allows."""
         params = [p for p in params if p.requires_grad]
-        optimizer = make_rmsprop(params, cfg)
+        optimizer = make_optimizer(params, cfg)
         step = CompiledStep(optimizer) if compiles_step(params, cfg) else None
         return cls(params, optimizer, cfg.max_grad_norm, step)
 

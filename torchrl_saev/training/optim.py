@@ -1,4 +1,12 @@
-"""The shared RMSProp of A3C and its linear learning-rate annealing."""
+"""The shared RMSProp of A3C and its linear learning-rate annealing.
+
+``optim.kind`` picks the RMSProp: ``tf`` is the authors' ``tf.train.RMSPropOptimizer``
+(:class:`~torchrl_saev.optim.RMSpropTF`), ``torch`` is ``torch.optim.RMSprop``, which
+earlier versions used. They are not interchangeable: torch's mean square starts at 0
+instead of 1 and adds eps outside the square root instead of inside, so with A3C's
+clipped gradients (mostly far below ``sqrt(eps)``) its steps are 10-100x larger and
+its first one moves every weight by lr to 10 lr, wiping out transferred layers.
+"""
 
 from __future__ import annotations
 
@@ -7,7 +15,14 @@ from collections.abc import Callable, Sequence
 
 import torch
 
+from torchrl_saev.optim import RMSpropTF
+
 log = logging.getLogger(__name__)
+
+OPTIMIZERS: dict[str, type[torch.optim.Optimizer]] = {
+    "tf": RMSpropTF,
+    "torch": torch.optim.RMSprop,
+}
 
 
 def compiles_step(params: Sequence[torch.nn.Parameter], cfg) -> bool:
@@ -21,18 +36,26 @@ def compiles_step(params: Sequence[torch.nn.Parameter], cfg) -> bool:
     return bool(cfg.compile_step) and all(p.device.type == "cpu" for p in params)
 
 
-def make_rmsprop(params: Sequence[torch.nn.Parameter], cfg) -> torch.optim.RMSprop:
-    """RMSProp with the paper's Table 2 settings (``cfg`` is the ``optim`` config group).
+def make_optimizer(params: Sequence[torch.nn.Parameter], cfg) -> torch.optim.Optimizer:
+    """The RMSProp ``optim.kind`` names, with the paper's Table 2 settings (``cfg`` is
+    the ``optim`` config group).
 
-    TensorFlow's RMSProp adds eps inside the square root and PyTorch's outside;
-    at eps 1e-5 (1e-4 for Pong) against gradients of order 1e-3 and more the
-    difference is negligible, so PyTorch's optimizer is used as is. With a
-    compiled step the learning rate is a tensor, so annealing it changes a value
+    With a compiled step the learning rate is a tensor, so annealing it changes a value
     instead of triggering a recompilation.
     """
+    if cfg.kind not in OPTIMIZERS:
+        raise ValueError(f"optim.kind={cfg.kind!r} is not one of {sorted(OPTIMIZERS)}")
     params = list(params)
     lr = torch.tensor(cfg.lr) if compiles_step(params, cfg) else cfg.lr
-    return torch.optim.RMSprop(params, lr=lr, alpha=cfg.alpha, eps=cfg.eps, momentum=cfg.momentum)
+    return OPTIMIZERS[cfg.kind](params, lr=lr, alpha=cfg.alpha, eps=cfg.eps, momentum=cfg.momentum)
+
+
+def optimizer_kind(optimizer: torch.optim.Optimizer) -> str:
+    """The ``optim.kind`` of ``optimizer``, or its class name if it is neither kind."""
+    for kind, cls in OPTIMIZERS.items():
+        if type(optimizer) is cls:
+            return kind
+    return type(optimizer).__qualname__
 
 
 class CompiledStep:

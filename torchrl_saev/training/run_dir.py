@@ -55,6 +55,13 @@ class RunDir:
             f.flush()
             os.fsync(f.fileno())
 
+    def score_steps(self) -> list[int]:
+        """The steps of the complete rows of ``scores.csv``."""
+        if not self.scores.exists():
+            return []
+        with open(self.scores, newline="") as f:
+            return [int(r["step"]) for r in csv.DictReader(f) if None not in r.values()]
+
     def truncate_scores(self, step: int) -> None:
         """Drops rows written after ``step`` (a crash between a score and its checkpoint),
         and a last row a crash cut short."""

@@ -11,7 +11,6 @@ from __future__ import annotations
 
 import contextlib
 import threading
-import time
 from collections.abc import Iterator
 
 import torch
@@ -74,7 +73,11 @@ class SILLearner:
         self.last_metrics: TensorDict | None = None
         self._a3c_samples = 0
         self._stop = threading.Event()
-        self._round_lock = threading.Lock()
+        # a plain lock re-taken by the loop at once is not handed to a waiting
+        # trainer (locks are not fair), so pauses are counted and the loop checks them
+        self._pause = threading.Condition()
+        self._pauses = 0
+        self._in_round = False
         self._thread: threading.Thread | None = None
         self._error: BaseException | None = None
 
@@ -167,19 +170,39 @@ class SILLearner:
     # asynchronous mode
     def _loop(self) -> None:
         try:
-            while not self._stop.is_set():
-                with self._round_lock:
+            while True:
+                with self._pause:
+                    while self._pauses and not self._stop.is_set():
+                        self._pause.wait()
+                    if self._stop.is_set():
+                        return
+                    self._in_round = True
+                try:
                     done = self.round()
+                finally:
+                    with self._pause:
+                        self._in_round = False
+                        self._pause.notify_all()
                 if done is None:
-                    time.sleep(0.01)
+                    self._stop.wait(0.01)
         except BaseException as err:  # surfaced by check() in the trainer's thread
             self._error = err
 
     @contextlib.contextmanager
     def paused(self) -> Iterator[None]:
-        """No SIL round runs inside this block (the current one finishes first)."""
-        with self._round_lock:
+        """No SIL round runs inside this block; entering waits for the current
+        round only. Blocks may nest or come from several threads."""
+        with self._pause:
+            self._pauses += 1
+        try:
+            with self._pause:
+                while self._in_round:
+                    self._pause.wait()
             yield
+        finally:
+            with self._pause:
+                self._pauses -= 1
+                self._pause.notify_all()
 
     def start(self) -> None:
         self._thread = threading.Thread(target=self._loop, name="sil-learner", daemon=True)
@@ -192,6 +215,8 @@ class SILLearner:
 
     def stop(self) -> None:
         self._stop.set()
+        with self._pause:
+            self._pause.notify_all()  # a loop waiting out a pause sees the stop
         if self._thread is not None:
             self._thread.join()
             self._thread = None

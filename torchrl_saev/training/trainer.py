@@ -19,12 +19,13 @@ from torchrl_saev.checkpoint import load_checkpoint, remove_stale_temps, save_ch
 from torchrl_saev.reporting.curves import compute_curves, plot_curves, save_figure
 from torchrl_saev.reporting.runs import ReportError, load_run
 from torchrl_saev.training.a3c_learner import A3CLearner
+from torchrl_saev.training.background_testing import TestRequest, TestResult, make_testing
 from torchrl_saev.training.collector import EnvMaker, make_collector
 from torchrl_saev.training.global_network import GlobalNetwork
 from torchrl_saev.training.optim import annealed_lr, set_lr
 from torchrl_saev.training.run_dir import RunDir
 from torchrl_saev.training.sil_learner import SILLearner
-from torchrl_saev.training.testing_score import TestingScore, testing_score
+from torchrl_saev.training.testing_score import TestingScore, TorchRLTesting
 
 log = logging.getLogger(__name__)
 
@@ -35,7 +36,9 @@ class TrainingParts:
 
     ``make_env(num_envs=..., seed=...)`` must be picklable (the actors' processes
     call it). ``score_key``/``game_over_key`` name where the env reports the
-    whole-game score and its end.
+    whole-game score and its end. ``testing`` builds the player of the testing
+    score (picklable: it may run in its own process); by default ``make_env`` with
+    one env and the actor (:class:`~torchrl_saev.training.testing_score.TorchRLTesting`).
     """
 
     network: torch.nn.Module
@@ -45,16 +48,24 @@ class TrainingParts:
     sil: SILLearner | None = None
     score_key: tuple = ("next", "episode_score")
     game_over_key: tuple = ("next", "game_over")
+    testing: object | None = None
     extra_state: dict = field(default_factory=dict)
+
+    def testing_spec(self, seed: int):
+        if self.testing is not None:
+            return self.testing
+        return TorchRLTesting(self.make_env, 1, seed, self.score_key, self.game_over_key)
 
 
 class Trainer:
     """Runs A3C / A3CTB (+SIL) as configured by ``cfg`` (see ``conf/config.yaml``).
 
     Counts agent steps (one env step = 4 frames); every ``eval.interval`` steps it
-    measures the testing score on a separate env, appends it to
-    ``scores.csv`` and writes a checkpoint atomically; ``cfg.resume`` (a run
-    directory) continues from the last checkpoint with the same step count.
+    writes a checkpoint atomically and starts the testing score of that step's
+    weights on a separate env (in its own process with ``eval.background``), whose
+    result is appended to ``scores.csv`` when it is done; ``cfg.resume`` (a run
+    directory) continues from the last checkpoint with the same step count, and
+    plays that checkpoint's test again if its score had not been written.
     """
 
     def __init__(self, cfg: DictConfig, parts: TrainingParts, network: GlobalNetwork | None = None):
@@ -75,6 +86,8 @@ class Trainer:
         self.logger: Logger | None = None
         self._logger_state: dict | None = None
         self._last_eval_step = -1
+        self.testing = None
+        self._resumed = False
 
     # -- state ---------------------------------------------------------------
     def state_dict(self) -> dict:
@@ -83,6 +96,7 @@ class Trainer:
                 "network": {k: v.clone() for k, v in self.parts.network.state_dict().items()},
                 # state_dict() references the live RMSProp buffers: copy them here
                 "optimizer": copy.deepcopy(self.network.optimizer.state_dict()),
+                "optimizer_kind": self.network.optimizer_kind,
             }
         state.update(
             step=self.step,
@@ -113,6 +127,17 @@ class Trainer:
             remove_stale_temps(folder)
         # on CPU: the RNG state must stay there; load_state_dict moves the rest
         state = load_checkpoint(RunDir(run_dir).checkpoint, map_location="cpu")
+        # the two kinds' states have the same keys but not the same meaning (a mean
+        # square from 0 vs from 1), so loading one into the other would go unnoticed;
+        # checkpoints without the key predate RMSpropTF and used torch's RMSprop
+        saved_kind = state.get("optimizer_kind", "torch")
+        if saved_kind != self.network.optimizer_kind:
+            raise ValueError(
+                f"checkpoint {RunDir(run_dir).checkpoint} was trained with "
+                f"optim.kind={saved_kind}; this run has optim.kind="
+                f"{self.network.optimizer_kind}: resume with optim.kind={saved_kind} "
+                "or start a new run"
+            )
         self.parts.network.load_state_dict(state["network"])
         self.network.optimizer.load_state_dict(state["optimizer"])
         self.step, self.next_eval = int(state["step"]), int(state["next_eval"])
@@ -129,6 +154,7 @@ class Trainer:
             elif self.cfg.checkpoint.keep_memory:
                 log.warning("%s is missing: the SIL memory starts empty", memory)
         self.run_dir.truncate_scores(self.step)
+        self._resumed = True
         self._logger_state = state.get("logger")
         log.info("resumed %s at step %d", run_dir, self.step)
 
@@ -144,24 +170,31 @@ class Trainer:
             state_dict=self._logger_state,
         )
 
-    def evaluate(self, env) -> TestingScore:
-        score = testing_score(
-            env,
-            self.parts.actor,
-            self.cfg.eval.steps,
-            score_key=self.parts.score_key,
-            game_over_key=self.parts.game_over_key,
-        )
-        self.last_score = score
-        self.run_dir.append_score(self.step, score.score, score.games, self.wall_time())
-        self.logger.log_scalar("test/score", score.score, step=self.step)
-        self.logger.log_scalar("test/games", score.games, step=self.step)
-        log.info("step %d: testing score %.1f over %d games", self.step, score.score, score.games)
+    def _record(self, results: list[TestResult]) -> None:
+        for result in results:
+            step, score = result.request.step, result.score
+            self.last_score = score
+            self.run_dir.append_score(step, score.score, score.games, result.request.wall_time)
+            self.logger.log_scalar("test/score", score.score, step=step)
+            self.logger.log_scalar("test/games", score.games, step=step)
+            self.logger.log_scalar("test/seconds", result.seconds, step=step)
+            log.info(
+                "step %d: testing score %.1f over %d games (%d steps in %.0f s, %.0f steps/s)",
+                step,
+                score.score,
+                score.games,
+                score.steps,
+                result.seconds,
+                score.steps / max(result.seconds, 1e-9),
+            )
+        if results:
+            self._plot()
+
+    def _plot(self) -> None:
         try:
             self.plot_scores()
-        except ReportError as err:  # a figure is not worth losing the checkpoint that follows
+        except ReportError as err:  # a figure is not worth stopping the training for
             log.warning("scores.png not drawn: %s", err)
-        return score
 
     def plot_scores(self) -> None:
         """Redraws ``scores.png``: the run's testing score so far, as ``report`` draws it."""
@@ -197,15 +230,41 @@ class Trainer:
             sil.check()
 
     # -- the loop ----------------------------------------------------------------
-    def train(self, eval_env) -> TestingScore | None:
+    def train(self) -> TestingScore | None:
         """Trains until ``cfg.total_steps`` agent steps; returns the last testing score."""
         cfg = self.cfg
         self.run_dir.write_config(cfg)
         self.logger = self._make_logger()
-        if self.step >= cfg.total_steps:
-            return self.last_score
+        self.testing = make_testing(
+            self.parts.testing_spec(cfg.seed + 10_000),
+            self.parts.network,
+            self.parts.actor,
+            background=cfg.eval.background,
+        )
+        try:
+            self._retest_checkpoint()
+            if self.step < cfg.total_steps:
+                self._train()
+            self._record(self.testing.wait())
+        finally:
+            self.testing.close()
+        return self.last_score
+
+    def _retest_checkpoint(self) -> None:
+        # every checkpoint is written at a testing step: a resumed run whose test of
+        # that step never reached scores.csv (killed while it played) plays it again
+        if self._resumed and self.step not in self.run_dir.score_steps():
+            self._submit_test()
+
+    def _submit_test(self) -> None:
+        request = TestRequest(self.step, self.wall_time(), self.cfg.eval.steps)
+        self.testing.submit(request, self.parts.network)
+        self._last_eval_step = self.step
+
+    def _train(self) -> None:
+        cfg = self.cfg
         if self.step >= self.next_eval:
-            self._evaluate_and_save(eval_env)
+            self._evaluate_and_save()
         collector = make_collector(
             self.parts.make_env,
             self.parts.actor,
@@ -249,8 +308,9 @@ class Trainer:
                     bar.set_postfix(sps=f"{rate:.0f}", test=test, refresh=False)
                     next_log = self.step + cfg.logger.log_interval
                     window_start, window_steps = time.time(), 0
+                self._record(self.testing.poll())
                 if self.step >= self.next_eval:
-                    self._evaluate_and_save(eval_env)
+                    self._evaluate_and_save()
                 if self.step >= cfg.total_steps:
                     break
         finally:
@@ -261,15 +321,13 @@ class Trainer:
             finally:
                 collector.shutdown()
         if self._last_eval_step < self.step:
-            self._evaluate_and_save(eval_env)
-        return self.last_score
+            self._evaluate_and_save()
 
-    def _evaluate_and_save(self, eval_env) -> None:
-        # the SIL thread waits: the tested policy is that of this step, and it does
-        # not train alone on the memory while the A3C learner is testing
+    def _evaluate_and_save(self) -> None:
+        # the SIL thread waits while the weights are copied: the tested and the saved
+        # policy are both that of this step
         with self.parts.sil.paused() if self.parts.sil is not None else contextlib.nullcontext():
-            self.evaluate(eval_env)
-            self._last_eval_step = self.step
             while self.next_eval <= self.step:
                 self.next_eval += self.cfg.eval.interval
             self.save()
+            self._submit_test()
