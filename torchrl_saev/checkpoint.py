@@ -9,7 +9,9 @@ Python values only, so a file from elsewhere cannot run code.
 
 from __future__ import annotations
 
+import errno
 import os
+import shutil
 import tempfile
 from pathlib import Path
 from typing import Any
@@ -21,8 +23,35 @@ class CheckpointError(RuntimeError):
     """A checkpoint that is missing, unreadable or not what the caller expects."""
 
 
+#: free bytes below which a failed write is taken for a full disk: torch's zip writer
+#: reports one as a bare ``RuntimeError`` ("unexpected pos"), without the errno
+FULL_DISK_BYTES = 1 << 20
+
+
+def _mount_point(path: Path) -> Path:
+    path = path.resolve()
+    while not os.path.ismount(path):
+        path = path.parent
+    return path
+
+
+def _out_of_space(err: BaseException, directory: Path) -> bool:
+    if isinstance(err, OSError):
+        return err.errno == errno.ENOSPC
+    if isinstance(err, RuntimeError):
+        try:
+            return shutil.disk_usage(directory).free < FULL_DISK_BYTES
+        except OSError:
+            return False
+    return False
+
+
 def atomic_write(path: str | os.PathLike, write) -> Path:
-    """Calls ``write(file_object)`` on a temp file beside ``path`` then renames it to ``path``."""
+    """Calls ``write(file_object)`` on a temp file beside ``path`` then renames it to ``path``.
+
+    A full disk raises ``OSError(errno.ENOSPC, "no space left on <mount point> while
+    writing <path>")``, however ``write`` reported it; the temp file is removed and
+    ``path`` keeps its previous content."""
     path = Path(path)
     path.parent.mkdir(parents=True, exist_ok=True)
     fd, tmp = tempfile.mkstemp(prefix=f".{path.name}.", suffix=".tmp", dir=path.parent)
@@ -32,8 +61,13 @@ def atomic_write(path: str | os.PathLike, write) -> Path:
             f.flush()
             os.fsync(f.fileno())
         os.replace(tmp, path)
-    except BaseException:
+    except BaseException as err:
+        # measured before the temp file is removed, which frees what it took
+        full = _out_of_space(err, path.parent)
         Path(tmp).unlink(missing_ok=True)
+        if full:
+            where = _mount_point(path.parent)
+            raise OSError(errno.ENOSPC, f"no space left on {where} while writing {path}") from err
         raise
     return path
 
