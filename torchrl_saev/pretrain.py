@@ -48,6 +48,7 @@ from torchrl_saev.functional import paper_value_transform, transformed_episode_r
 from torchrl_saev.models import A3CModules, make_a3c_modules
 from torchrl_saev.models.decoder import make_decoder
 from torchrl_saev.objectives.saev import SAEVLoss
+from torchrl_saev.settings import check_pretrain_settings, pretrain_problems, raise_problems
 from torchrl_saev.training.atari_parts import learner_reward
 
 log = logging.getLogger("torchrl_saev.pretrain")
@@ -124,15 +125,8 @@ def cache_path(cfg: DictConfig) -> Path:
 
 
 def check_config(cfg: DictConfig) -> None:
-    if cfg.pretrain.name == "none":
-        raise ValueError("pretrain=none: choose a pre-training (sl, sl_v, sl_v_ae, ae)")
-    if not (cfg.pretrain.supervised or cfg.pretrain.value or cfg.pretrain.reconstruction):
-        raise ValueError(f"pretrain={cfg.pretrain.name} turns every loss term off")
-    if int(cfg.pretrain.updates) < 1 or int(cfg.pretrain.batch_size) < 1:
-        raise ValueError(
-            f"pretrain.updates ({cfg.pretrain.updates}) and pretrain.batch_size "
-            f"({cfg.pretrain.batch_size}) must be positive"
-        )
+    """The ``pretrain.*`` checks, for callers of :func:`pretrain` that bypass ``main``."""
+    raise_problems(pretrain_problems(cfg))
 
 
 # -- data ----------------------------------------------------------------------------------
@@ -460,7 +454,9 @@ def resumed_config(cfg: DictConfig) -> DictConfig:
 
 @hydra.main(config_path="../conf", config_name="config", version_base=None)
 def main(cfg: DictConfig) -> None:
-    print(run_pretraining(resumed_config(cfg) if cfg.resume else cfg))
+    cfg = resumed_config(cfg) if cfg.resume else cfg
+    check_pretrain_settings(cfg)
+    print(run_pretraining(cfg))
 
 
 if __name__ == "__main__":

@@ -20,6 +20,7 @@ from omegaconf import DictConfig, OmegaConf, open_dict
 
 from torchrl_saev.checkpoint import load_checkpoint
 from torchrl_saev.envs import resolve_game
+from torchrl_saev.settings import check_settings
 from torchrl_saev.training.run_dir import RunDir
 
 log = logging.getLogger("torchrl_saev.train")
@@ -93,7 +94,11 @@ def load_demonstrations(cfg: DictConfig, sil) -> int:
 
 
 def run(cfg: DictConfig):
-    """Builds everything from ``cfg`` and trains; returns the final :class:`TestingScore`."""
+    """Builds everything from ``cfg`` and trains; returns the final :class:`TestingScore`.
+
+    Raises :class:`~torchrl_saev.settings.SettingsError` before any work if a setting
+    cannot work."""
+    check_settings(cfg)
     from torchrl_saev.training.atari_parts import build_modules, build_parts
     from torchrl_saev.training.global_network import GlobalNetwork
     from torchrl_saev.training.trainer import Trainer

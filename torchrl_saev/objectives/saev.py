@@ -18,7 +18,8 @@ from torchrl.objectives import LossModule
 
 from torchrl_saev.objectives.tba3c import like_value
 
-_REDUCTIONS = ("mean", "sum")
+#: ``reconstruction_reduction``: per sample, the mean or the sum of the squared errors
+REDUCTIONS = ("mean", "sum")
 
 
 class SAEVLoss(LossModule):
@@ -153,10 +154,10 @@ class SAEVLoss(LossModule):
             raise ValueError(
                 "SAEVLoss(reconstruction=True) needs a decoder (hidden -> reconstruction)"
             )
-        if reconstruction_reduction not in _REDUCTIONS:
+        if reconstruction_reduction not in REDUCTIONS:
             raise ValueError(
                 f"SAEVLoss: reconstruction_reduction={reconstruction_reduction!r}, "
-                f"expected one of {_REDUCTIONS}"
+                f"expected one of {REDUCTIONS}"
             )
         super().__init__()
         self.actor_network = actor_network

@@ -18,11 +18,9 @@ from torchrl_saev.replay import SILMemory
 from torchrl_saev.training.episodes import EpisodeQueue
 from torchrl_saev.training.global_network import GlobalNetwork
 from torchrl_saev.training.reward_shift import RewardShift
-from torchrl_saev.training.sil_learner import SILLearner
+from torchrl_saev.training.sil_learner import SIL_MODES, SILLearner
 from torchrl_saev.training.testing_score import GymTesting, TorchRLTesting
 from torchrl_saev.training.trainer import TrainingParts
-
-SIL_MODES = ("async", "interleaved")
 
 
 @dataclass(frozen=True)

@@ -19,6 +19,9 @@ from tensordict import TensorDict
 from torchrl_saev.training.episodes import EpisodeQueue
 from torchrl_saev.training.global_network import GlobalNetwork
 
+#: ``algo.sil.mode``: a thread beside the A3C learner (the paper) or deterministic rounds
+SIL_MODES = ("async", "interleaved")
+
 SIL_LOSS_KEYS = ("loss_sil_policy", "loss_sil_value", "loss_sil_entropy")
 
 

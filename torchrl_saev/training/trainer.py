@@ -18,6 +18,7 @@ from tqdm import tqdm
 from torchrl_saev.checkpoint import load_checkpoint, remove_stale_temps, save_checkpoint
 from torchrl_saev.reporting.curves import compute_curves, plot_curves, save_figure
 from torchrl_saev.reporting.runs import ReportError, load_run
+from torchrl_saev.settings import loop_problems, raise_problems
 from torchrl_saev.training.a3c_learner import A3CLearner
 from torchrl_saev.training.background_testing import TestRequest, TestResult, make_testing
 from torchrl_saev.training.collector import EnvMaker, make_collector
@@ -69,6 +70,8 @@ class Trainer:
     """
 
     def __init__(self, cfg: DictConfig, parts: TrainingParts, network: GlobalNetwork | None = None):
+        # also here for callers that build a Trainer without torchrl_saev.train's checks
+        raise_problems(loop_problems(cfg))
         self.cfg = cfg
         self.parts = parts
         self.run_dir = RunDir(cfg.run_dir)

@@ -1,0 +1,254 @@
+"""Every setting that can be checked without doing any work, checked in one place.
+
+``python -m torchrl_saev.train`` calls :func:`check_settings` and
+``python -m torchrl_saev.pretrain`` :func:`check_pretrain_settings` before anything
+is built, so that a typo fails in a second instead of after pre-training (up to
+~80 minutes) and after loading the demonstrations. Each problem names the key, its
+value and what is allowed; all problems found are reported at once in one
+:class:`SettingsError`. The checks the library's own classes keep for callers that
+bypass the config (``actors_per_worker``, :class:`~torchrl_saev.training.trainer.Trainer`'s
+:func:`loop_problems`) are the same functions, not copies.
+"""
+
+from __future__ import annotations
+
+import importlib.util
+import tempfile
+from collections.abc import Callable
+from pathlib import Path
+
+import torch
+from omegaconf import DictConfig, OmegaConf
+
+from torchrl_saev.envs.games import UnknownGameError, resolve_game
+from torchrl_saev.objectives.saev import REDUCTIONS
+from torchrl_saev.training.collector import actors_per_worker
+from torchrl_saev.training.optim import OPTIMIZERS
+from torchrl_saev.training.sil_learner import SIL_MODES
+from torchrl_saev.transfer import NORMALIZE_FC2, TRANSFER_LAYERS
+
+LOGGER_BACKENDS = ("csv", "tensorboard")
+PRETRAIN_OPTIONS = ("sl", "sl_v", "sl_v_ae", "ae")
+
+
+class SettingsError(ValueError):
+    """Settings that cannot work; ``problems`` holds one line per key."""
+
+    def __init__(self, problems: list[str]):
+        self.problems = list(problems)
+        super().__init__(
+            f"{len(self.problems)} invalid setting(s):\n"
+            + "\n".join(f"  {p}" for p in self.problems)
+        )
+
+
+def _add(problems: list[str], *found: str | None) -> None:
+    problems.extend(p for p in found if p)
+
+
+def raise_problems(problems: list[str]) -> None:
+    """Raises a :class:`SettingsError` listing ``problems``, if there are any."""
+    if problems:
+        raise SettingsError(problems)
+
+
+def _number(
+    problems: list[str],
+    cfg: DictConfig,
+    key: str,
+    ok: Callable[[float], bool],
+    allowed: str,
+    *,
+    integer: bool = True,
+) -> bool:
+    """Appends a problem unless ``cfg.<key>`` is a number (an int if ``integer``) that
+    satisfies ``ok``; returns whether it was fine."""
+    value = OmegaConf.select(cfg, key)
+    kinds = int if integer else (int, float)
+    # bool is an int in Python, but total_steps=true is a mistake
+    if isinstance(value, bool) or not isinstance(value, kinds) or not ok(value):
+        problems.append(f"{key}={value}: {allowed}")
+        return False
+    return True
+
+
+def _positive_int(problems: list[str], cfg: DictConfig, key: str, what: str) -> bool:
+    return _number(problems, cfg, key, lambda v: v > 0, f"must be a positive integer ({what})")
+
+
+def loop_problems(cfg: DictConfig) -> list[str]:
+    """The keys the training loop itself reads: step counts, intervals, actor counts."""
+    problems: list[str] = []
+    _positive_int(problems, cfg, "total_steps", "agent steps to train")
+    # 0 would make the next testing step never move past the current one
+    _positive_int(problems, cfg, "eval.interval", "agent steps between testing scores")
+    _positive_int(problems, cfg, "eval.steps", "agent steps of play per testing score")
+    _positive_int(problems, cfg, "collector.t_max", "steps per actor segment")
+    actors = _positive_int(problems, cfg, "collector.num_actors", "A3C's actor-learners")
+    workers = _positive_int(problems, cfg, "collector.num_workers", "processes of actors")
+    if actors and workers:
+        try:
+            actors_per_worker(cfg.collector.num_actors, cfg.collector.num_workers)
+        except ValueError as err:
+            problems.append(str(err))
+    return problems
+
+
+def device_problem(key: str, value: object) -> str | None:
+    """Why ``value`` (``cpu``, ``cuda``, ``cuda:<n>``, ``mps``) cannot be used here, if so."""
+    try:
+        device = torch.device(str(value))
+    except (RuntimeError, ValueError):
+        return f"{key}={value}: not a device; use cpu, cuda, cuda:<index> or mps"
+    if device.type == "cpu":
+        return None
+    if device.type == "cuda":
+        if not torch.cuda.is_available():
+            return (
+                f"{key}={value}: no CUDA device is available on this machine "
+                f"(torch.cuda.is_available() is False); use {key}=cpu"
+            )
+        count = torch.cuda.device_count()
+        if device.index is not None and device.index >= count:
+            return (
+                f"{key}={value}: this machine has {count} CUDA device(s), "
+                f"cuda:0 to cuda:{count - 1}"
+            )
+        return None
+    if device.type == "mps":
+        if not torch.backends.mps.is_available():
+            return (
+                f"{key}={value}: no MPS device is available on this machine "
+                f"(torch.backends.mps.is_available() is False); use {key}=cpu"
+            )
+        return None
+    return f"{key}={value}: device type {device.type!r} is not supported; use cpu, cuda[:n] or mps"
+
+
+def run_dir_problem(key: str, path: object) -> str | None:
+    """Creates the directory ``path`` and writes a file there; why that failed, if it did."""
+    try:
+        Path(str(path)).mkdir(parents=True, exist_ok=True)
+        with tempfile.TemporaryFile(dir=str(path)):
+            pass
+    except OSError as err:
+        return f"{key}={path}: cannot write a file there ({err.strerror or err})"
+    return None
+
+
+def logger_problem(backend: object, *, optional: bool = False) -> str | None:
+    """Why ``logger.backend`` cannot log; ``optional``: null turns the logger off."""
+    if optional and not backend:
+        return None
+    if backend not in LOGGER_BACKENDS:
+        allowed = " or ".join(LOGGER_BACKENDS) + (" (or null: no logger)" if optional else "")
+        return f"logger.backend={backend}: expected {allowed}"
+    # TorchRL's TensorboardLogger imports it only when the first logger is made
+    if backend == "tensorboard" and importlib.util.find_spec("tensorboard") is None:
+        return (
+            "logger.backend=tensorboard: the tensorboard package is not installed; "
+            "pip install 'torchrl_saev[tensorboard]' (or use logger.backend=csv)"
+        )
+    return None
+
+
+def game_problem(cfg: DictConfig) -> str | None:
+    try:
+        resolve_game(str(cfg.game))
+    except UnknownGameError as err:
+        return f"game={cfg.game}: {err}"
+    return None
+
+
+def pretrain_problems(cfg: DictConfig) -> list[str]:
+    """The ``pretrain.*`` keys of a pre-training (``pretrain`` other than ``none``)."""
+    p = cfg.pretrain
+    if p.name == "none":
+        return [f"pretrain=none: choose a pre-training ({', '.join(PRETRAIN_OPTIONS)})"]
+    problems: list[str] = []
+    if not (p.supervised or p.value or p.reconstruction):
+        problems.append(
+            f"pretrain={p.name}: pretrain.supervised, pretrain.value and "
+            "pretrain.reconstruction are all false; at least one loss term must be on"
+        )
+    _positive_int(problems, cfg, "pretrain.updates", "minibatch updates")
+    _positive_int(problems, cfg, "pretrain.batch_size", "states per minibatch")
+    if p.get("reconstruction_reduction", "mean") not in REDUCTIONS:
+        problems.append(
+            f"pretrain.reconstruction_reduction={p.reconstruction_reduction}: "
+            f"expected {' or '.join(REDUCTIONS)}"
+        )
+    if p.get("checkpoint") and not Path(str(p.checkpoint)).expanduser().is_file():
+        problems.append(f"pretrain.checkpoint={p.checkpoint}: no such file")
+    return problems
+
+
+def _demo_problem(cfg: DictConfig) -> str | None:
+    from torchrl_saev.pretrain import demo_episodes
+
+    try:
+        demo_episodes(cfg)
+    except ValueError as err:
+        return f"demos.episodes={cfg.demos.episodes}: {err}"
+    return None
+
+
+def check_settings(cfg: DictConfig) -> None:
+    """Checks a training config (``python -m torchrl_saev.train``) before any work.
+
+    Creates ``run_dir`` (it must be writable). Raises :class:`SettingsError`
+    listing every problem found.
+    """
+    problems = loop_problems(cfg)
+    _positive_int(problems, cfg, "eval.num_envs", "testing games played side by side")
+    game = game_problem(cfg)
+    _add(problems, game)
+    sil = cfg.algo.sil
+    if sil.enabled and sil.mode not in SIL_MODES:
+        problems.append(f"algo.sil.mode={sil.mode}: expected {' or '.join(SIL_MODES)}")
+    if cfg.optim.kind not in OPTIMIZERS:
+        problems.append(f"optim.kind={cfg.optim.kind}: expected {' or '.join(OPTIMIZERS)}")
+    _number(problems, cfg, "optim.lr", lambda v: v > 0, "must be > 0", integer=False)
+    _number(problems, cfg, "optim.eps", lambda v: v > 0, "must be > 0", integer=False)
+    _number(problems, cfg, "optim.alpha", lambda v: 0 <= v < 1, "must be in [0, 1)", integer=False)
+    _number(problems, cfg, "optim.momentum", lambda v: v >= 0, "must be >= 0", integer=False)
+    if cfg.transfer.mode not in TRANSFER_LAYERS:
+        problems.append(
+            f"transfer.mode={cfg.transfer.mode}: expected {' or '.join(TRANSFER_LAYERS)}"
+        )
+    if cfg.transfer.normalize_fc2 not in NORMALIZE_FC2:
+        problems.append(
+            f"transfer.normalize_fc2={cfg.transfer.normalize_fc2}: expected auto, true or false"
+        )
+    pretraining = cfg.pretrain.name != "none"
+    if pretraining:
+        problems += pretrain_problems(cfg)
+    if game is None and (pretraining or (sil.enabled and sil.load_demos)):
+        _add(problems, _demo_problem(cfg))
+    _add(
+        problems,
+        device_problem("device", cfg.device),
+        device_problem("collector.device", cfg.collector.device),
+        logger_problem(cfg.logger.backend),
+        run_dir_problem("run_dir", cfg.run_dir),
+    )
+    raise_problems(problems)
+
+
+def check_pretrain_settings(cfg: DictConfig) -> None:
+    """Checks a pre-training config (``python -m torchrl_saev.pretrain``) before any work;
+    creates its run directory. Raises :class:`SettingsError` listing every problem."""
+    from torchrl_saev.pretrain import run_dir_of
+
+    problems = pretrain_problems(cfg)
+    game = game_problem(cfg)
+    if game is None and cfg.pretrain.name != "none":
+        _add(problems, _demo_problem(cfg))
+    _add(
+        problems,
+        game,
+        device_problem("device", cfg.device),
+        logger_problem(cfg.logger.backend, optional=True),
+        run_dir_problem("resume" if cfg.get("resume") else "run_dir", run_dir_of(cfg)),
+    )
+    raise_problems(problems)
