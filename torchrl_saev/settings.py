@@ -184,6 +184,7 @@ def pretrain_problems(cfg: DictConfig) -> list[str]:
 
 
 def _demo_problem(cfg: DictConfig) -> str | None:
+    # imported here: torchrl_saev.pretrain imports this module
     from torchrl_saev.pretrain import demo_episodes
 
     try:
@@ -238,7 +239,7 @@ def check_settings(cfg: DictConfig) -> None:
 def check_pretrain_settings(cfg: DictConfig) -> None:
     """Checks a pre-training config (``python -m torchrl_saev.pretrain``) before any work;
     creates its run directory. Raises :class:`SettingsError` listing every problem."""
-    from torchrl_saev.pretrain import run_dir_of
+    from torchrl_saev.pretrain import run_dir_of  # here: pretrain imports this module
 
     problems = pretrain_problems(cfg)
     game = game_problem(cfg)
