@@ -311,6 +311,16 @@ def _action_out_of_set(folder):
     rewrite_pkl(path, actions=actions)
 
 
+def _change_array(key, row, value, dtype=None):
+    def damage(folder):
+        path = folder / "MsPacmanNoFrameskip-v4.pkl"
+        array = safe_load_pickle(path)[key].astype(dtype or safe_load_pickle(path)[key].dtype)
+        array[row] = value
+        rewrite_pkl(path, **{key: array})
+
+    return damage
+
+
 def _wrong_num_actions(folder):
     rewrite_pkl(folder / "MsPacmanNoFrameskip-v4.pkl", num_actions=18)
 
@@ -328,6 +338,27 @@ BROKEN = {
     "action outside set": (
         _action_out_of_set,
         r"\.pkl: action 9 at row 10 is outside MsPacman's minimal action set \(0\.\.8\)",
+    ),
+    "negative action": (
+        _change_array("actions", 10, -1, np.int64),
+        r"\.pkl: action -1 at row 10 is outside MsPacman's minimal action set",
+    ),
+    "float actions": (
+        _change_array("actions", 10, 1.5, np.float32),
+        r"\.pkl: 'actions' must be integers, got float32",
+    ),
+    "nan reward": (
+        _change_array("rewards", 7, np.nan),
+        r"\.pkl: reward nan at row 7 is not finite",
+    ),
+    "inf reward": (
+        _change_array("rewards", 7, np.inf),
+        r"\.pkl: reward inf at row 7 is not finite",
+    ),
+    "negative lives": (_change_array("lives", 3, -1), r"\.pkl: lives -1 at row 3 is negative"),
+    "float lives": (
+        _change_array("lives", 3, 2.5, np.float64),
+        r"\.pkl: 'lives' must be integers, got float64",
     ),
     "num_actions": (_wrong_num_actions, r"\.pkl: num_actions is 18 but MsPacman's minimal"),
     "no data folder": (_no_folder, r"20181103_155012: data folder missing for demo\.db id 5"),

@@ -77,12 +77,7 @@ def read_memory(path: Path, game: str) -> EpisodeMemory:
             f"{path}: num_actions is {memory['num_actions']} but {game}'s minimal action set "
             f"has {num_actions} actions"
         )
-    bad = np.flatnonzero(arrays["actions"] >= num_actions)
-    if bad.size:
-        raise DemoDataError(
-            f"{path}: action {arrays['actions'][bad[0]]} at row {bad[0]} is outside {game}'s "
-            f"minimal action set (0..{num_actions - 1})"
-        )
+    _check_values(path, arrays, game, num_actions)
     return EpisodeMemory(
         actions=arrays["actions"],
         rewards=arrays["rewards"].astype(np.float32),
@@ -91,6 +86,33 @@ def read_memory(path: Path, game: str) -> EpisodeMemory:
         full_state=arrays["full_state"],
         phi_length=int(memory["phi_length"]),
     )
+
+
+def _check_values(path: Path, arrays: dict[str, np.ndarray], game: str, num_actions: int) -> None:
+    """Raises DemoDataError naming ``path`` and the field whose values cannot be right.
+
+    A float or negative action would index the wrong (or no) action downstream, and a
+    NaN reward poisons every return before it, so they are refused here, not in training.
+    """
+    actions, rewards, lives = arrays["actions"], arrays["rewards"], arrays["lives"]
+    if not np.issubdtype(actions.dtype, np.integer):
+        raise DemoDataError(f"{path}: 'actions' must be integers, got {actions.dtype}")
+    bad = np.flatnonzero((actions < 0) | (actions >= num_actions))
+    if bad.size:
+        raise DemoDataError(
+            f"{path}: action {actions[bad[0]]} at row {bad[0]} is outside {game}'s "
+            f"minimal action set (0..{num_actions - 1})"
+        )
+    if not (np.issubdtype(rewards.dtype, np.integer) or np.issubdtype(rewards.dtype, np.floating)):
+        raise DemoDataError(f"{path}: 'rewards' must be numbers, got {rewards.dtype}")
+    bad = np.flatnonzero(~np.isfinite(rewards))
+    if bad.size:
+        raise DemoDataError(f"{path}: reward {rewards[bad[0]]} at row {bad[0]} is not finite")
+    if not np.issubdtype(lives.dtype, np.integer):
+        raise DemoDataError(f"{path}: 'lives' must be integers, got {lives.dtype}")
+    bad = np.flatnonzero(lives < 0)
+    if bad.size:
+        raise DemoDataError(f"{path}: lives {lives[bad[0]]} at row {bad[0]} is negative")
 
 
 def read_images(path: Path) -> np.ndarray:
