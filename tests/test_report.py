@@ -257,6 +257,20 @@ def test_error_for_a_broken_csv(tmp_path: Path, header: str, body: str, message:
     assert str(run / "scores.csv") in str(info.value)
 
 
+@pytest.mark.parametrize("garbage", [b"\xff\xfe\x00\x81", b"0,1,2,3\x00\x00\n"])
+def test_error_for_a_binary_csv(
+    tmp_path: Path, garbage: bytes, capsys: pytest.CaptureFixture[str]
+) -> None:
+    run = write_run(tmp_path, "binary_run", SEED0)
+    with (run / "scores.csv").open("ab") as f:
+        f.write(garbage)
+    with pytest.raises(ReportError, match=r"scores\.csv: ") as info:
+        find_runs([tmp_path])
+    assert str(run / "scores.csv") in str(info.value)
+    assert main([str(tmp_path), "--out", str(tmp_path / "out")]) == 2
+    assert "UnicodeDecodeError" not in capsys.readouterr().err
+
+
 def test_error_for_an_empty_csv_and_a_config_without_game(tmp_path: Path) -> None:
     run = write_run(tmp_path, "r", SEED0)
     (run / "scores.csv").write_text("")

@@ -8,6 +8,7 @@ progress has fewer rows; it is read as far as it goes.
 from __future__ import annotations
 
 import csv
+import io
 import math
 from collections.abc import Iterable
 from dataclasses import dataclass
@@ -136,8 +137,19 @@ def _number(text: str, path: Path, line: int, column: str) -> float:
 
 def read_scores(path: Path) -> tuple[np.ndarray, np.ndarray]:
     """``(steps, scores)`` from a ``scores.csv``; raises ``ReportError`` naming the file."""
-    with open(path, newline="") as f:
-        rows = list(csv.reader(f))
+    try:
+        text = path.read_bytes().decode("utf-8")
+    except UnicodeDecodeError as err:
+        raise ReportError(
+            f"{path}: not a text file (byte {err.object[err.start]:#04x} at offset {err.start} "
+            "is not UTF-8)"
+        ) from None
+    except OSError as err:
+        raise ReportError(f"{path}: cannot be read ({err.strerror})") from None
+    # NUL is valid UTF-8 but never in a CSV we wrote: a torn or overwritten file
+    if "\x00" in text:
+        raise ReportError(f"{path}: not a text file (NUL byte at offset {text.index("\x00")})")
+    rows = list(csv.reader(io.StringIO(text, newline="")))
     if not rows or tuple(c.strip() for c in rows[0]) != SCORES_HEADER:
         found = rows[0] if rows else "an empty file"
         raise ReportError(f"{path}: header must be {','.join(SCORES_HEADER)}, found {found}")
