@@ -147,8 +147,9 @@ def read_scores(path: Path) -> tuple[np.ndarray, np.ndarray]:
     except OSError as err:
         raise ReportError(f"{path}: cannot be read ({err.strerror})") from None
     # NUL is valid UTF-8 but never in a CSV we wrote: a torn or overwritten file
-    if "\x00" in text:
-        raise ReportError(f"{path}: not a text file (NUL byte at offset {text.index("\x00")})")
+    nul = text.find("\x00")
+    if nul >= 0:
+        raise ReportError(f"{path}: not a text file (NUL byte at offset {nul})")
     rows = list(csv.reader(io.StringIO(text, newline="")))
     if not rows or tuple(c.strip() for c in rows[0]) != SCORES_HEADER:
         found = rows[0] if rows else "an empty file"
