@@ -123,6 +123,26 @@ def test_find_runs_groups_by_game_and_method(tmp_path: Path) -> None:
     assert [r.seed for r in groups[("Pong", "A3C")]] == [0, 1]
 
 
+def test_two_runs_of_one_seed_are_an_error(tmp_path: Path) -> None:
+    sweep = tmp_path / "sweep"
+    for name in ("a", "b", "c", "d"):
+        write_run(sweep, name, [(0, 1.0), (10, float(ord(name)))], seed=0)
+    with pytest.raises(ReportError, match=r"two Pong A3CTB\+SIL runs of seed 0: ") as info:
+        build_report([sweep], tmp_path / "out")
+    assert str(sweep / "a") in str(info.value) and str(sweep / "b") in str(info.value)
+
+
+def test_a_resumed_copy_counts_once(tmp_path: Path) -> None:
+    sweep = tmp_path / "sweep"
+    write_run(sweep, "original", SEED1[:2], seed=1)
+    write_run(sweep, "resumed_copy", SEED1, seed=1)
+    write_run(sweep, "other_seed", SEED0, seed=0)
+    with pytest.warns(UserWarning, match=r"original: leaving it out, .*resumed_copy"):
+        runs = find_runs([sweep])
+    assert sorted(r.path.name for r in runs) == ["other_seed", "resumed_copy"]
+    assert summarise_runs(runs, [], None)[0].seeds == 2
+
+
 def test_mean_curve_interpolates_each_seed_only_over_its_own_data(two_seeds: Path) -> None:
     curve = mean_curve(find_runs([two_seeds]))
     np.testing.assert_array_equal(curve.steps, [0, 5, 10, 20, 30])

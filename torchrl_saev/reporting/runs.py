@@ -10,6 +10,7 @@ from __future__ import annotations
 import csv
 import io
 import math
+import warnings
 from collections.abc import Iterable
 from dataclasses import dataclass
 from pathlib import Path
@@ -198,4 +199,46 @@ def find_runs(paths: Iterable[str | Path]) -> list[Run]:
                 f"{root}: no runs found (no directory with config.yaml and scores.csv)"
             )
         run_dirs.update((d.resolve(), None) for d in found)
-    return [load_run(d) for d in run_dirs]
+    return one_run_per_seed([load_run(d) for d in run_dirs])
+
+
+def _extends(longer: Run, shorter: Run) -> bool:
+    """True when ``shorter``'s testing rows are the first rows of ``longer``'s."""
+    n = shorter.steps.size
+    return (
+        longer.steps.size >= n
+        and np.array_equal(longer.steps[:n], shorter.steps)
+        and np.array_equal(longer.scores[:n], shorter.scores)
+    )
+
+
+def one_run_per_seed(runs: list[Run]) -> list[Run]:
+    """``runs`` with at most one run with data per ``(game, method, seed)``.
+
+    A mean over seeds must not count one seed twice. Two runs of the same game, method and
+    seed are the same run when one's testing rows are the start of the other's (a copy of a
+    run directory that was then resumed, or a backup taken earlier): only the longer is kept,
+    with a warning naming the one left out. Any other pair is an error naming both, since
+    which one is meant cannot be guessed. Runs without a testing score yet are kept (the
+    report lists them as skipped).
+    """
+    kept: dict[tuple[str, str, int], Run] = {}
+    dropped: set[Path] = set()
+    for run in sorted((r for r in runs if r.has_data), key=lambda r: -r.steps.size):
+        key = (run.game, run.method, run.seed)
+        other = kept.get(key)
+        if other is None:
+            kept[key] = run
+        elif _extends(other, run):
+            warnings.warn(
+                f"{run.path}: leaving it out, its scores are the start of {other.path} "
+                f"(same {run.game} {run.method} seed {run.seed})",
+                stacklevel=2,
+            )
+            dropped.add(run.path)
+        else:
+            raise ReportError(
+                f"two {run.game} {run.method} runs of seed {run.seed}: {other.path} and "
+                f"{run.path}; remove one, or give them different seeds"
+            )
+    return [r for r in runs if r.path not in dropped]
