@@ -15,7 +15,7 @@ from hydra import compose, initialize_config_dir
 from omegaconf import open_dict
 
 from torchrl_saev import pretrain as pt
-from torchrl_saev.checkpoint import load_checkpoint
+from torchrl_saev.checkpoint import CheckpointError, load_checkpoint, save_checkpoint
 from torchrl_saev.data import AtariHumanDemos
 from torchrl_saev.functional import paper_value_transform
 from torchrl_saev.models import make_a3c_modules
@@ -202,12 +202,112 @@ def test_returns_are_in_the_learners_space(tmp_path):
     torch.testing.assert_close(clipped[t], reward.sign() + 0.99 * clipped[t + 1])
 
 
+def fake_cache(cfg, **changes) -> dict:
+    """A cache entry as run_pretraining stores it for ``cfg``, without pre-training."""
+    state = {
+        "network": make_a3c_modules(9, 88, 4).network.state_dict(),
+        "decoder": None,
+        "update": 1,
+        "config": {},
+        "key": pt.pretrain_key(cfg),
+        "game": "MsPacman",
+        "num_actions": 9,
+        "input_size": 88,
+        "frame_stack": 4,
+        "pretrain": pt.pretrain_info(cfg),
+    }
+    state.update(changes)
+    return {k: v for k, v in state.items() if v is not ...}
+
+
+def _truncated(path, cfg):
+    save_checkpoint(fake_cache(cfg), path)
+    path.write_bytes(path.read_bytes()[:1000])
+
+
+def _garbage(path, cfg):
+    path.write_bytes(b"not a checkpoint at all")
+
+
+def _foreign_key(path, cfg):
+    save_checkpoint(fake_cache(cfg, key={**pt.pretrain_key(cfg), "seed": 99}), path)
+
+
+def _no_network(path, cfg):
+    save_checkpoint(fake_cache(cfg, network=...), path)
+
+
+def _other_game(path, cfg):
+    save_checkpoint(fake_cache(cfg, game="Pong"), path)
+
+
+def _other_shapes(path, cfg):
+    save_checkpoint(fake_cache(cfg, network=make_a3c_modules(6, 88, 4).network.state_dict()), path)
+
+
+BAD_CACHE = {
+    "truncated": (_truncated, "cannot be read"),
+    "garbage": (_garbage, "cannot be read"),
+    "foreign key": (_foreign_key, r"is another configuration's \(seed: 99 != 0\)"),
+    "no network": (_no_network, "has no 'network' weights"),
+    "other game": (_other_game, "was pre-trained on 'Pong', not 'MsPacman'"),
+    "other shapes": (
+        _other_shapes,
+        r"has network layer 'fc2.weight' \(6, 512\), expected \(9, 512\)",
+    ),
+}
+
+
+def stub_pretraining(monkeypatch, cfg) -> list:
+    """Replaces the pre-training by one that writes a valid run checkpoint at once."""
+    calls = []
+
+    def fake_pretrain(cfg):
+        calls.append(cfg)
+        path = Path(cfg.run_dir) / "pretrain" / "last.pt"
+        save_checkpoint({**fake_cache(cfg), "optimizer": {}, "rng": None, "logger": None}, path)
+        return path
+
+    monkeypatch.setattr(pt, "pretrain", fake_pretrain)
+    return calls
+
+
+@pytest.mark.parametrize("case", list(BAD_CACHE))
+def test_a_bad_cache_entry_is_made_again(case, tmp_path, monkeypatch):
+    damage, reason = BAD_CACHE[case]
+    cfg = config(tmp_path, "pretrain=sl")
+    calls = stub_pretraining(monkeypatch, cfg)
+    cached = pt.cache_path(cfg)
+    cached.parent.mkdir(parents=True)
+    damage(cached, cfg)
+    with pytest.warns(UserWarning, match=rf"pre-training cache {cached} {reason}"):
+        assert pt.run_pretraining(cfg) == cached
+    assert len(calls) == 1
+    assert load_checkpoint(cached)["key"] == pt.pretrain_key(cfg)
+    # now valid: reused without pre-training again
+    assert pt.run_pretraining(cfg) == cached and len(calls) == 1
+
+
+@pytest.mark.parametrize("case", list(BAD_CACHE))
+def test_a_broken_given_checkpoint_is_an_error(case, tmp_path, monkeypatch):
+    damage, reason = BAD_CACHE[case]
+    given = tmp_path / "given.pt"
+    cfg = config(tmp_path, "pretrain=sl", f"pretrain.checkpoint={given}")
+    calls = stub_pretraining(monkeypatch, cfg)
+    damage(given, cfg)
+    if case == "foreign key":  # the user's file may come from any pre-training
+        assert pt.run_pretraining(cfg) == given
+    else:
+        with pytest.raises(CheckpointError, match=rf"pretrain.checkpoint={given} {reason}"):
+            pt.run_pretraining(cfg)
+    assert not calls and not pt.cache_path(cfg).exists()
+
+
 def test_checkpoint_option_and_config_errors(tmp_path):
     given = tmp_path / "given.pt"
-    given.write_bytes(b"")
-    assert (
-        pt.run_pretraining(config(tmp_path, "pretrain=sl", f"pretrain.checkpoint={given}")) == given
-    )
+    cfg = config(tmp_path, "pretrain=sl", f"pretrain.checkpoint={given}")
+    save_checkpoint(fake_cache(cfg), given)
+    assert pt.run_pretraining(cfg) == given
     with pytest.raises(FileNotFoundError, match="missing.pt"):
         pt.run_pretraining(
             config(tmp_path, "pretrain=sl", f"pretrain.checkpoint={tmp_path}/missing.pt")

@@ -29,6 +29,7 @@ import hashlib
 import json
 import logging
 import os
+import warnings
 from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
@@ -42,7 +43,7 @@ from torchrl.data.replay_buffers import RandomSampler, TensorStorage
 from torchrl.record.loggers import Logger, get_logger
 from tqdm import tqdm
 
-from torchrl_saev.checkpoint import load_checkpoint, save_checkpoint
+from torchrl_saev.checkpoint import CheckpointError, load_checkpoint, save_checkpoint
 from torchrl_saev.envs.games import minimal_action_set, resolve_game
 from torchrl_saev.functional import paper_value_transform, transformed_episode_return
 from torchrl_saev.models import A3CModules, make_a3c_modules
@@ -426,18 +427,71 @@ def pretrain(cfg: DictConfig) -> Path:
     return path
 
 
+def checkpoint_problem(path: Path, cfg: DictConfig, *, check_key: bool) -> str | None:
+    """Why the pre-training checkpoint at ``path`` cannot be used for ``cfg``, or None.
+
+    The file must load, be pre-trained on ``cfg``'s game and hold a ``"network"`` whose
+    layers have the shapes of ``cfg``'s network; with ``check_key`` its stored ``"key"``
+    must also be :func:`pretrain_key` of ``cfg`` (a cache file must be this configuration's,
+    a user's ``pretrain.checkpoint`` may come from any pre-training).
+    """
+    try:
+        state = load_checkpoint(path)
+    except CheckpointError as err:
+        return f"cannot be read ({err.__cause__ or err})"
+    if not isinstance(state, dict):
+        return f"holds a {type(state).__name__}, not a checkpoint dict"
+    game = resolve_game(cfg.game)
+    if state.get("game") != game:
+        return f"was pre-trained on {state.get('game')!r}, not {game!r}"
+    stored_key, key = state.get("key"), pretrain_key(cfg)
+    if check_key and stored_key != key:
+        if not isinstance(stored_key, dict):
+            return f"is another configuration's (stored key {stored_key!r})"
+        differ = sorted(k for k in {*stored_key, *key} if stored_key.get(k) != key.get(k))
+        values = ", ".join(f"{k}: {stored_key.get(k)!r} != {key.get(k)!r}" for k in differ)
+        return f"is another configuration's ({values})"
+    network = state.get("network")
+    if not isinstance(network, dict):
+        return "has no 'network' weights"
+    # a throw-away network for its shapes; forked RNG so checking leaves the seed's stream as is
+    with torch.random.fork_rng(devices=[]):
+        expected = make_a3c_modules(
+            len(minimal_action_set(game)), int(cfg.env.input_size), int(cfg.env.frame_stack)
+        ).network.state_dict()
+    for name, tensor in expected.items():
+        stored = network.get(name)
+        if not isinstance(stored, torch.Tensor) or stored.shape != tensor.shape:
+            found = tuple(stored.shape) if isinstance(stored, torch.Tensor) else "missing"
+            return f"has network layer {name!r} {found}, expected {tuple(tensor.shape)}"
+    return None
+
+
 def run_pretraining(cfg: DictConfig) -> Path:
     """The pre-trained checkpoint for ``cfg``: ``pretrain.checkpoint`` when given, else the
-    cached one of the same configuration, else a new pre-training stored in the cache."""
+    cached one of the same configuration, else a new pre-training stored in the cache.
+
+    A cache file that does not pass :func:`checkpoint_problem` (torn, another
+    configuration's or game's, other shapes) is pre-trained again with a warning naming
+    it; a broken ``pretrain.checkpoint`` raises :class:`CheckpointError`, since it is
+    the user's file.
+    """
     if cfg.pretrain.get("checkpoint"):
         path = Path(cfg.pretrain.checkpoint).expanduser()
         if not path.is_file():
             raise FileNotFoundError(f"pretrain.checkpoint={path} does not exist")
+        problem = checkpoint_problem(path, cfg, check_key=False)
+        if problem is not None:
+            raise CheckpointError(f"pretrain.checkpoint={path} {problem}")
         return path
     cached = cache_path(cfg)
     if cached.is_file():
-        log.info("reusing the cached pre-training %s", cached)
-        return cached
+        problem = checkpoint_problem(cached, cfg, check_key=True)
+        if problem is None:
+            log.info("reusing the cached pre-training %s", cached)
+            return cached
+        # save_checkpoint below replaces it atomically, so it stays until a good one exists
+        warnings.warn(f"pre-training cache {cached} {problem}; pre-training again", stacklevel=2)
     final = load_checkpoint(pretrain(cfg))
     # the cache keeps what transfer needs, not the optimizer, RNG and logger of this run
     for key in ("optimizer", "rng", "logger"):
