@@ -241,6 +241,67 @@ def test_reopening_uses_the_cache_and_tracks_changes(demo_root, tmp_path):
     assert changed.episode_ids == (4,) and len(changed) == 1130
 
 
+# --- a damaged cache ------------------------------------------------------------------------
+
+
+def _cut_pixels(folder):
+    path = folder / "pixels.memmap"
+    os.truncate(path, path.stat().st_size // 2)
+
+
+def _overwrite_pixels(folder):
+    path = folder / "pixels.memmap"
+    with path.open("r+b") as f:
+        f.seek(path.stat().st_size // 4)
+        f.write(bytes(path.stat().st_size // 4))
+
+
+DAMAGED_CACHE = {
+    "pixels cut to half": (_cut_pixels, r"pixels\.memmap has \d+ bytes, its manifest says"),
+    "pixels overwritten": (_overwrite_pixels, r"pixels\.memmap does not match its manifest"),
+    "garbage demos.json": (
+        lambda f: (f / "demos.json").write_text("{not json"),
+        r"demos\.json is unreadable \(JSONDecodeError",
+    ),
+    "foreign demos.json": (
+        lambda f: (f / "demos.json").write_text("[1, 2]"),
+        r"demos\.json is unreadable \(TypeError",
+    ),
+    "demos.json without manifest": (
+        lambda f: (f / "demos.json").write_text('{"episodes": [], "skipped": []}'),
+        r"demos\.json has no entry 'manifest'",
+    ),
+    "no demos.json": (lambda f: (f / "demos.json").unlink(), r"demos\.json is missing"),
+    "no action.memmap": (lambda f: (f / "action.memmap").unlink(), r"action\.memmap is missing"),
+    "garbage meta.json": (
+        lambda f: (f / "meta.json").write_text("{}"),
+        r"cannot load the memory map \(KeyError",
+    ),
+}
+
+
+@pytest.mark.parametrize("case", list(DAMAGED_CACHE))
+def test_a_damaged_cache_is_rebuilt(case, demo_root, tmp_path):
+    damage, message = DAMAGED_CACHE[case]
+    root = small_copy(demo_root, tmp_path)
+    cache = tmp_path / "cache"
+    first = AtariHumanDemos("MsPacman", root=root, cache_dir=cache)
+    pixels = first.data["pixels"].clone()
+    action = first.data["action"].clone()
+    (folder,) = (cache / "MsPacman").iterdir()
+    del first
+    damage(folder)
+    with pytest.warns(UserWarning, match=rf"demonstration cache damaged: {folder}.*{message}"):
+        again = AtariHumanDemos("MsPacman", root=root, cache_dir=cache)
+    assert torch.equal(again.data["pixels"], pixels) and torch.equal(again.data["action"], action)
+    assert again.episode_ids == (4, 5)
+    # the damaged folder was replaced in place, nothing is left beside it
+    assert list((cache / "MsPacman").iterdir()) == [folder]
+    with warnings.catch_warnings():
+        warnings.simplefilter("error")
+        AtariHumanDemos("MsPacman", root=root, cache_dir=cache)
+
+
 # --- broken copies ---------------------------------------------------------------------------
 
 

@@ -15,9 +15,8 @@ from torchrl.modules import ValueTransform
 from torchrl_saev.data.cache import (
     DemoEpisode,
     Skipped,
-    build_cache,
     cache_key,
-    load_cached,
+    open_cache,
 )
 from torchrl_saev.data.download import DEFAULT_URL, download_demos
 from torchrl_saev.data.episode import episode_rows, read_episode
@@ -140,9 +139,7 @@ class AtariHumanDemos:
         selected = [(r, episode_files(game_dir, r)) for r in records]
         cache_root = Path(cache_dir) if cache_dir is not None else default_cache_dir()
         folder = cache_root / self.game / cache_key(self.game, db, selected)
-        cached = load_cached(folder)
-        if cached is None:
-            cached = build_cache(folder, lambda tmp: _decode(self.game, db, selected, strict, tmp))
+        cached = open_cache(folder, lambda tmp: _decode(self.game, db, selected, strict, tmp))
         self._report_skipped(cached.skipped, strict)
         self.data: TensorDict = cached.data
         self.episodes: list[DemoEpisode] = cached.episodes
