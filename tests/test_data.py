@@ -365,6 +365,12 @@ def _short_images(folder):
     write_h5_gz(path, images=images[:-1])
 
 
+def _wrong_frame_shape(folder):
+    write_h5_gz(
+        folder / "MsPacmanNoFrameskip-v4-images.h5.gz", images=np.zeros((1057, 80, 84), "u1")
+    )
+
+
 def _action_out_of_set(folder):
     path = folder / "MsPacmanNoFrameskip-v4.pkl"
     actions = safe_load_pickle(path)["actions"].copy()
@@ -395,6 +401,7 @@ BROKEN = {
     "missing images": (_missing_images, r"-images\.h5\.gz: file missing"),
     "truncated gzip": (_truncated_gzip, r"-images\.h5\.gz: truncated or corrupt gzip"),
     "no images dataset": (_no_images_dataset, r"-images\.h5\.gz: HDF5 has no dataset 'images'"),
+    "frame shape": (_wrong_frame_shape, r"-images\.h5\.gz: 'images' is uint8 \(1057, 80, 84\)"),
     "lengths disagree": (_short_images, r"-images\.h5\.gz: 1056 images but .*\.pkl has 1057 rows"),
     "action outside set": (
         _action_out_of_set,
