@@ -241,6 +241,67 @@ def test_reopening_uses_the_cache_and_tracks_changes(demo_root, tmp_path):
     assert changed.episode_ids == (4,) and len(changed) == 1130
 
 
+# --- a damaged cache ------------------------------------------------------------------------
+
+
+def _cut_pixels(folder):
+    path = folder / "pixels.memmap"
+    os.truncate(path, path.stat().st_size // 2)
+
+
+def _overwrite_pixels(folder):
+    path = folder / "pixels.memmap"
+    with path.open("r+b") as f:
+        f.seek(path.stat().st_size // 4)
+        f.write(bytes(path.stat().st_size // 4))
+
+
+DAMAGED_CACHE = {
+    "pixels cut to half": (_cut_pixels, r"pixels\.memmap has \d+ bytes, its manifest says"),
+    "pixels overwritten": (_overwrite_pixels, r"pixels\.memmap does not match its manifest"),
+    "garbage demos.json": (
+        lambda f: (f / "demos.json").write_text("{not json"),
+        r"demos\.json is unreadable \(JSONDecodeError",
+    ),
+    "foreign demos.json": (
+        lambda f: (f / "demos.json").write_text("[1, 2]"),
+        r"demos\.json is unreadable \(TypeError",
+    ),
+    "demos.json without manifest": (
+        lambda f: (f / "demos.json").write_text('{"episodes": [], "skipped": []}'),
+        r"demos\.json has no entry 'manifest'",
+    ),
+    "no demos.json": (lambda f: (f / "demos.json").unlink(), r"demos\.json is missing"),
+    "no action.memmap": (lambda f: (f / "action.memmap").unlink(), r"action\.memmap is missing"),
+    "garbage meta.json": (
+        lambda f: (f / "meta.json").write_text("{}"),
+        r"cannot load the memory map \(KeyError",
+    ),
+}
+
+
+@pytest.mark.parametrize("case", list(DAMAGED_CACHE))
+def test_a_damaged_cache_is_rebuilt(case, demo_root, tmp_path):
+    damage, message = DAMAGED_CACHE[case]
+    root = small_copy(demo_root, tmp_path)
+    cache = tmp_path / "cache"
+    first = AtariHumanDemos("MsPacman", root=root, cache_dir=cache)
+    pixels = first.data["pixels"].clone()
+    action = first.data["action"].clone()
+    (folder,) = (cache / "MsPacman").iterdir()
+    del first
+    damage(folder)
+    with pytest.warns(UserWarning, match=rf"demonstration cache damaged: {folder}.*{message}"):
+        again = AtariHumanDemos("MsPacman", root=root, cache_dir=cache)
+    assert torch.equal(again.data["pixels"], pixels) and torch.equal(again.data["action"], action)
+    assert again.episode_ids == (4, 5)
+    # the damaged folder was replaced in place, nothing is left beside it
+    assert list((cache / "MsPacman").iterdir()) == [folder]
+    with warnings.catch_warnings():
+        warnings.simplefilter("error")
+        AtariHumanDemos("MsPacman", root=root, cache_dir=cache)
+
+
 # --- broken copies ---------------------------------------------------------------------------
 
 
@@ -304,11 +365,27 @@ def _short_images(folder):
     write_h5_gz(path, images=images[:-1])
 
 
+def _wrong_frame_shape(folder):
+    write_h5_gz(
+        folder / "MsPacmanNoFrameskip-v4-images.h5.gz", images=np.zeros((1057, 80, 84), "u1")
+    )
+
+
 def _action_out_of_set(folder):
     path = folder / "MsPacmanNoFrameskip-v4.pkl"
     actions = safe_load_pickle(path)["actions"].copy()
     actions[10] = 9
     rewrite_pkl(path, actions=actions)
+
+
+def _change_array(key, row, value, dtype=None):
+    def damage(folder):
+        path = folder / "MsPacmanNoFrameskip-v4.pkl"
+        array = safe_load_pickle(path)[key].astype(dtype or safe_load_pickle(path)[key].dtype)
+        array[row] = value
+        rewrite_pkl(path, **{key: array})
+
+    return damage
 
 
 def _wrong_num_actions(folder):
@@ -324,10 +401,32 @@ BROKEN = {
     "missing images": (_missing_images, r"-images\.h5\.gz: file missing"),
     "truncated gzip": (_truncated_gzip, r"-images\.h5\.gz: truncated or corrupt gzip"),
     "no images dataset": (_no_images_dataset, r"-images\.h5\.gz: HDF5 has no dataset 'images'"),
+    "frame shape": (_wrong_frame_shape, r"-images\.h5\.gz: 'images' is uint8 \(1057, 80, 84\)"),
     "lengths disagree": (_short_images, r"-images\.h5\.gz: 1056 images but .*\.pkl has 1057 rows"),
     "action outside set": (
         _action_out_of_set,
         r"\.pkl: action 9 at row 10 is outside MsPacman's minimal action set \(0\.\.8\)",
+    ),
+    "negative action": (
+        _change_array("actions", 10, -1, np.int64),
+        r"\.pkl: action -1 at row 10 is outside MsPacman's minimal action set",
+    ),
+    "float actions": (
+        _change_array("actions", 10, 1.5, np.float32),
+        r"\.pkl: 'actions' must be integers, got float32",
+    ),
+    "nan reward": (
+        _change_array("rewards", 7, np.nan),
+        r"\.pkl: reward nan at row 7 is not finite",
+    ),
+    "inf reward": (
+        _change_array("rewards", 7, np.inf),
+        r"\.pkl: reward inf at row 7 is not finite",
+    ),
+    "negative lives": (_change_array("lives", 3, -1), r"\.pkl: lives -1 at row 3 is negative"),
+    "float lives": (
+        _change_array("lives", 3, 2.5, np.float64),
+        r"\.pkl: 'lives' must be integers, got float64",
     ),
     "num_actions": (_wrong_num_actions, r"\.pkl: num_actions is 18 but MsPacman's minimal"),
     "no data folder": (_no_folder, r"20181103_155012: data folder missing for demo\.db id 5"),
