@@ -20,6 +20,12 @@ from omegaconf import DictConfig, OmegaConf, open_dict
 
 from torchrl_saev.checkpoint import load_checkpoint
 from torchrl_saev.envs import resolve_game
+from torchrl_saev.training.resume import (
+    flat_leaves,
+    rebase_run_paths,
+    record_resume,
+    same_run_changes,
+)
 from torchrl_saev.training.run_dir import RunDir
 
 log = logging.getLogger("torchrl_saev.train")
@@ -38,11 +44,14 @@ def _is_leaf(cfg: DictConfig, key: str) -> bool:
 def resumed_config(cfg: DictConfig, overrides: list[str]) -> DictConfig:
     """The stored config of ``cfg.resume``, with the command line's ``key=value``
     overrides of its values (e.g. a larger ``total_steps``) applied on top; group
-    choices (``algo=...``) are those of the stored run."""
+    choices (``algo=...``) are those of the stored run. Overrides of the keys that
+    define the run are refused (:class:`ResumeError`); the others are recorded in
+    ``resume_history.yaml``. Paths inside the stored run directory are moved into
+    ``cfg.resume``, so that a copied run writes into its own ``logs/``."""
     stored_path = RunDir(cfg.resume).config
     if not stored_path.is_file():
         raise FileNotFoundError(f"resume={cfg.resume}: {stored_path} does not exist")
-    stored = OmegaConf.load(stored_path)
+    stored = rebase_run_paths(OmegaConf.load(stored_path), str(cfg.resume))
     plain = [o.lstrip("+") for o in overrides if "=" in o and not o.startswith(("~", "resume="))]
     leaves = [o for o in plain if _is_leaf(stored, o.split("=", 1)[0])]
     for ignored in sorted(set(plain) - set(leaves)):
@@ -51,6 +60,8 @@ def resumed_config(cfg: DictConfig, overrides: list[str]) -> DictConfig:
     with open_dict(merged):
         merged.resume = cfg.resume
         merged.run_dir = str(cfg.resume)
+    changes = same_run_changes(flat_leaves(stored), flat_leaves(merged), str(cfg.resume), "stored")
+    record_resume(cfg.resume, changes)
     return merged
 
 

@@ -13,6 +13,7 @@ import torch
 from omegaconf import DictConfig, OmegaConf
 from tensordict import TensorDictBase
 from torchrl.record.loggers import Logger, get_logger
+from torchrl.record.loggers.tensorboard import TensorboardLogger
 from tqdm import tqdm
 
 from torchrl_saev.checkpoint import load_checkpoint, remove_stale_temps, save_checkpoint
@@ -23,6 +24,7 @@ from torchrl_saev.training.background_testing import TestRequest, TestResult, ma
 from torchrl_saev.training.collector import EnvMaker, make_collector
 from torchrl_saev.training.global_network import GlobalNetwork
 from torchrl_saev.training.optim import annealed_lr, set_lr
+from torchrl_saev.training.resume import flat_leaves, rewind_csv_logs, same_run_changes
 from torchrl_saev.training.run_dir import RunDir
 from torchrl_saev.training.sil_learner import SILLearner
 from torchrl_saev.training.testing_score import TestingScore, TorchRLTesting
@@ -138,6 +140,12 @@ class Trainer:
                 f"{self.network.optimizer_kind}: resume with optim.kind={saved_kind} "
                 "or start a new run"
             )
+        # the run directory's config.yaml was checked against the command line; the
+        # checkpoint is what is loaded: a config.yaml from another run must not pass.
+        # Keys an older checkpoint lacks are not compared
+        saved = flat_leaves(state.get("config") or {})
+        wanted = {k: v for k, v in flat_leaves(self.cfg).items() if k in saved}
+        same_run_changes(saved, wanted, str(run_dir), f"checkpoint {RunDir(run_dir).checkpoint}")
         self.parts.network.load_state_dict(state["network"])
         self.network.optimizer.load_state_dict(state["optimizer"])
         self.step, self.next_eval = int(state["step"]), int(state["next_eval"])
@@ -154,6 +162,10 @@ class Trainer:
             elif self.cfg.checkpoint.keep_memory:
                 log.warning("%s is missing: the SIL memory starts empty", memory)
         self.run_dir.truncate_scores(self.step)
+        if self.cfg.logger.backend == "csv":
+            # as scores.csv: rows after the checkpoint go, and the checkpoint's own
+            # test rows too when its score is not in scores.csv (it is played again)
+            rewind_csv_logs(self.cfg.logger.dir, self.step, self.step in self.run_dir.score_steps())
         self._resumed = True
         self._logger_state = state.get("logger")
         log.info("resumed %s at step %d", run_dir, self.step)
@@ -163,12 +175,20 @@ class Trainer:
 
     # -- pieces of the loop ----------------------------------------------------
     def _make_logger(self) -> Logger:
-        return get_logger(
+        logger = get_logger(
             self.cfg.logger.backend,
             logger_name=str(self.cfg.logger.dir),
             experiment_name="train",
             state_dict=self._logger_state,
         )
+        if self._resumed and isinstance(logger, TensorboardLogger):
+            # TorchRL opens its SummaryWriter without purge_step: reopen it so that
+            # TensorBoard drops the events logged after the checkpoint
+            from torch.utils.tensorboard import SummaryWriter
+
+            logger.experiment.close()
+            logger.experiment = SummaryWriter(log_dir=logger.log_dir, purge_step=self.step + 1)
+        return logger
 
     def _record(self, results: list[TestResult]) -> None:
         for result in results:

@@ -1,0 +1,117 @@
+"""Resume continues the same run: run-defining keys are refused, others recorded;
+paths follow a copied run directory; the logger CSVs are rewound to the checkpoint."""
+
+from __future__ import annotations
+
+import shutil
+
+import pytest
+import yaml
+from cartpole import cartpole_parts
+from hydra import compose, initialize_config_dir
+from omegaconf import DictConfig
+
+from torchrl_saev.train import CONF_DIR, resumed_config
+from torchrl_saev.training.resume import ResumeError, scalar_steps
+from torchrl_saev.training.run_dir import RunDir
+from torchrl_saev.training.trainer import Trainer
+
+
+def config(*overrides: str) -> DictConfig:
+    with initialize_config_dir(config_dir=CONF_DIR, version_base=None):
+        return compose("config", overrides=["run_dir=unused", *overrides])
+
+
+def stored_run(path, *overrides: str) -> RunDir:
+    run = RunDir(path)
+    run.write_config(config(f"run_dir={path}", *overrides))
+    return run
+
+
+@pytest.mark.parametrize(
+    ("override", "key", "old", "new"),
+    [
+        ("game=SpaceInvaders", "game", "'Pong'", "'SpaceInvaders'"),
+        ("seed=3", "seed", "0", "3"),
+        ("algo.name=a3c", "algo.name", "'a3ctb'", "'a3c'"),
+        ("loss.gamma=0.9", "loss.gamma", "0.99", "0.9"),
+        ("env.input_size=84", "env.input_size", "88", "84"),
+        ("optim.kind=torch", "optim.kind", "'tf'", "'torch'"),
+        ("collector.num_actors=8", "collector.num_actors", "16", "8"),
+    ],
+)
+def test_resume_refuses_a_run_defining_change(tmp_path, override, key, old, new):
+    run = stored_run(tmp_path / "run")
+    before = run.config.read_bytes()
+    with pytest.raises(ResumeError) as err:
+        resumed_config(config(f"resume={run.path}"), [override])
+    assert f"{key}: stored {old}, this run {new}" in str(err.value)
+    assert run.config.read_bytes() == before
+    assert not (run.path / "resume_history.yaml").exists()
+
+
+def test_resume_records_the_allowed_changes(tmp_path):
+    run = stored_run(tmp_path / "run")
+    overrides = ["total_steps=10", "eval.steps=50", "collector.num_workers=3", "game=pong"]
+    resumed = resumed_config(config(f"resume={run.path}"), overrides)
+    assert resumed.total_steps == 10 and resumed.collector.num_workers == 3
+    # another spelling of the same game is no change
+    resumed_config(config(f"resume={run.path}"), ["total_steps=20"])
+    history = yaml.safe_load((run.path / "resume_history.yaml").read_text())
+    assert [h["changed"] for h in history] == [
+        {
+            "collector.num_workers": {"from": 1, "to": 3},
+            "eval.steps": {"from": 125_000, "to": 50},
+            "total_steps": {"from": 50_000_000, "to": 10},
+        },
+        {"total_steps": {"from": 50_000_000, "to": 20}},
+    ]
+
+
+def test_a_copied_run_logs_into_its_own_directory(tmp_path):
+    original = stored_run(tmp_path / "run")
+    shutil.copytree(original.path, tmp_path / "copy")
+    resumed = resumed_config(config(f"resume={tmp_path / 'copy'}"), [])
+    assert resumed.logger.dir == str(tmp_path / "copy" / "logs")
+    # a logger.dir outside the run directory stays where it was
+    elsewhere = stored_run(tmp_path / "other", f"logger.dir={tmp_path / 'shared_logs'}")
+    shutil.copytree(elsewhere.path, tmp_path / "other_copy")
+    resumed = resumed_config(config(f"resume={tmp_path / 'other_copy'}"), [])
+    assert resumed.logger.dir == str(tmp_path / "shared_logs")
+
+
+def cartpole_trainer(run_dir, *overrides: str) -> Trainer:
+    with initialize_config_dir(config_dir=CONF_DIR, version_base=None):
+        cfg = compose("config", overrides=[f"run_dir={run_dir}", "algo=a3c", *overrides])
+    return Trainer(cfg, cartpole_parts())
+
+
+def test_resume_refuses_a_checkpoint_of_another_run(tmp_path):
+    cartpole_trainer(tmp_path, "game=Pong").save()
+    with pytest.raises(ResumeError, match="game: checkpoint .* 'Pong', this run 'Breakout'"):
+        cartpole_trainer(tmp_path, "game=Breakout").resume(tmp_path)
+    cartpole_trainer(tmp_path, "game=pong", "total_steps=10").resume(tmp_path)
+
+
+def write_scalars(logger_dir, name: str, text: str) -> None:
+    path = logger_dir / "train" / "scalars" / f"{name}.csv"
+    path.parent.mkdir(parents=True, exist_ok=True)
+    path.write_text(text)
+
+
+@pytest.mark.parametrize("scored", [True, False])
+def test_resume_rewinds_the_logger_csvs_to_the_checkpoint(tmp_path, scored):
+    first = cartpole_trainer(tmp_path)
+    first.step, first.next_eval = 400, 800
+    first.save()
+    if scored:
+        first.run_dir.append_score(400, 1.0, 1, 0.0)
+    logs = tmp_path / "logs"
+    # killed at step 640: training rows after the checkpoint, a cut last line
+    write_scalars(logs, "train/lr", "200,0.1\n400,0.1\n600,0.1\n640,0.0")
+    write_scalars(logs, "test/score", "0,1.0\n400,1.0\n")
+    cartpole_trainer(tmp_path).resume(tmp_path)
+    scalars = logs / "train" / "scalars"
+    assert scalar_steps(scalars / "train" / "lr.csv") == [200, 400]
+    # the test of step 400 stays only if scores.csv has it; else it is played again
+    assert scalar_steps(scalars / "test" / "score.csv") == ([0, 400] if scored else [0])

@@ -1,0 +1,171 @@
+"""What a resume may change, and the run-directory files it puts back to the checkpoint.
+
+A resumed run is the same run continued: the keys that decide what is learned
+(:data:`RUN_DEFINING`: the game, the algorithm, the network and env, the return
+space, pre-training, the seed, the optimizer kind, the actors) must be those of
+the stored run. The others (how long, where and how visibly it runs) may change;
+each change is logged and appended to ``<run_dir>/resume_history.yaml``.
+"""
+
+from __future__ import annotations
+
+import logging
+import os
+import time
+from pathlib import Path
+from typing import Any
+
+import yaml
+from omegaconf import DictConfig, OmegaConf
+
+from torchrl_saev.checkpoint import atomic_write
+
+log = logging.getLogger("torchrl_saev.train")
+
+# keys that decide what is learned: refused on resume if they differ (a key under
+# a prefix counts too). The others (total_steps, eval.*, logger.*, devices,
+# collector.num_workers, checkpoint.*, demos.root / download, learning rate ...)
+# may change and are recorded
+RUN_DEFINING = (
+    "game",
+    "seed",
+    "algo",  # A3C or A3CTB, SIL, transformed / clipped rewards
+    "env",
+    "loss.gamma",
+    "loss.reward_shift",
+    "pretrain",
+    "transfer",
+    "optim.kind",
+    # A3C's k actors and t_max: how returns are formed. num_workers only packs the
+    # actors into processes and may change
+    "collector.num_actors",
+    "collector.t_max",
+)
+# set by resuming itself, never compared
+_NOT_COMPARED = ("resume", "run_dir")
+
+
+class ResumeError(ValueError):
+    """A resume that would continue a run with settings that define another run."""
+
+
+def _covered(key: str, prefixes: tuple[str, ...]) -> bool:
+    return any(key == p or key.startswith(p + ".") for p in prefixes)
+
+
+def flat_leaves(node: Any, prefix: str = "") -> dict[str, Any]:
+    """``{"a.b": value}`` for every leaf of a nested dict / list / DictConfig."""
+    if isinstance(node, DictConfig):
+        node = OmegaConf.to_container(node, resolve=True)
+    if isinstance(node, dict):
+        out: dict[str, Any] = {}
+        for key, value in node.items():
+            out.update(flat_leaves(value, f"{prefix}{key}."))
+        return out
+    return {prefix[:-1]: node}
+
+
+def changed_keys(stored: dict[str, Any], wanted: dict[str, Any]) -> dict[str, tuple]:
+    """``{key: (stored value, wanted value)}`` for the leaves that differ."""
+    keys = sorted(set(stored) | set(wanted))
+    missing = "<absent>"
+    return {
+        k: (stored.get(k, missing), wanted.get(k, missing))
+        for k in keys
+        if stored.get(k, missing) != wanted.get(k, missing) and not _covered(k, _NOT_COMPARED)
+    }
+
+
+def same_run_changes(
+    stored: dict[str, Any], wanted: dict[str, Any], where: str, stored_name: str
+) -> dict[str, tuple]:
+    """The changes from ``stored`` to ``wanted`` (flat leaves) that may be made on
+    resume; raises :class:`ResumeError` naming every run-defining one."""
+    changes = changed_keys(stored, wanted)
+    game = changes.get("game")
+    if game and all(isinstance(g, str) for g in game) and _same_game(*game):
+        del changes["game"]  # another spelling of the same game
+    refused = {k: v for k, v in changes.items() if _covered(k, RUN_DEFINING)}
+    if refused:
+        lines = "; ".join(
+            f"{k}: {stored_name} {a!r}, this run {b!r}" for k, (a, b) in refused.items()
+        )
+        raise ResumeError(
+            f"resume={where} cannot change the settings that define the run ({lines}); "
+            "start a new run to change them"
+        )
+    return changes
+
+
+def _same_game(a: str, b: str) -> bool:
+    from torchrl_saev.envs import resolve_game
+
+    try:
+        return resolve_game(a) == resolve_game(b)
+    except ValueError:  # an unknown name is not the stored game
+        return False
+
+
+def rebase_run_paths(stored: DictConfig, run_dir: str) -> DictConfig:
+    """``stored`` with the paths inside its ``run_dir`` moved into ``run_dir``: a run
+    directory copied or moved elsewhere writes its logs in its own ``logs/``."""
+    old = Path(str(stored.run_dir))
+    new = Path(run_dir)
+    if old == new:
+        return stored
+    moved = []
+    for key, value in flat_leaves(stored).items():
+        if key == "run_dir" or not isinstance(value, str):
+            continue
+        path = Path(value)
+        if path == old or old in path.parents:
+            moved.append(f"{key}={new / path.relative_to(old)}")
+    return OmegaConf.merge(stored, OmegaConf.from_dotlist(moved)) if moved else stored
+
+
+def record_resume(run_dir: str | os.PathLike, changes: dict[str, tuple]) -> None:
+    """Logs ``changes`` and appends them to ``<run_dir>/resume_history.yaml``."""
+    for key, (old, new) in changes.items():
+        log.info("resume: %s changed from %r to %r", key, old, new)
+    path = Path(run_dir) / "resume_history.yaml"
+    history = yaml.safe_load(path.read_text()) if path.exists() else None
+    history = (history or []) + [
+        {
+            "time": time.strftime("%Y-%m-%dT%H:%M:%S%z"),
+            "changed": {k: {"from": old, "to": new} for k, (old, new) in changes.items()},
+        }
+    ]
+    text = yaml.safe_dump(history, sort_keys=False).encode()
+    atomic_write(path, lambda f: f.write(text))
+
+
+def _scalar_rows(path: Path) -> list[tuple[int, str]]:
+    rows = []
+    # a crash can cut the last line anywhere (even inside a number): only lines
+    # with their newline count, and only if they parse
+    for line in path.read_text(errors="replace").split("\n")[:-1]:
+        step, _, value = line.partition(",")
+        try:
+            float(value)
+            rows.append((int(step), value))
+        except ValueError:
+            continue
+    return rows
+
+
+def rewind_csv_logs(logger_dir: str | os.PathLike, step: int, keep_test_at_step: bool) -> None:
+    """Cuts every ``<logger_dir>/**/scalars/**.csv`` (TorchRL's CSVLogger) back to rows of
+    steps ``<= step``, as ``scores.csv`` is; ``test/*`` rows at ``step`` go too unless
+    ``keep_test_at_step`` (the resumed run plays that test again and logs it anew)."""
+    for scalars in sorted(Path(logger_dir).glob("**/scalars")):
+        for path in sorted(scalars.rglob("*.csv")):
+            is_test = path.relative_to(scalars).parts[0] == "test"
+            limit = step - 1 if is_test and not keep_test_at_step else step
+            body = "".join(f"{s},{v}\n" for s, v in _scalar_rows(path) if s <= limit).encode()
+            if body != path.read_bytes():
+                atomic_write(path, lambda f, body=body: f.write(body))
+
+
+def scalar_steps(path: str | os.PathLike) -> list[int]:
+    """The steps of a TorchRL CSVLogger scalar file, in file order."""
+    return [s for s, _ in _scalar_rows(Path(path))]
