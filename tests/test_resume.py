@@ -10,6 +10,7 @@ import yaml
 from cartpole import cartpole_parts
 from hydra import compose, initialize_config_dir
 from omegaconf import DictConfig
+from test_train_smoke import train
 
 from torchrl_saev.train import CONF_DIR, resumed_config
 from torchrl_saev.training.resume import ResumeError, scalar_steps
@@ -115,3 +116,21 @@ def test_resume_rewinds_the_logger_csvs_to_the_checkpoint(tmp_path, scored):
     assert scalar_steps(scalars / "train" / "lr.csv") == [200, 400]
     # the test of step 400 stays only if scores.csv has it; else it is played again
     assert scalar_steps(scalars / "test" / "score.csv") == ([0, 400] if scored else [0])
+
+
+def file_sizes(folder) -> dict[str, int]:
+    return {str(p.relative_to(folder)): p.stat().st_size for p in folder.rglob("*") if p.is_file()}
+
+
+@pytest.mark.slow
+def test_resuming_a_copied_run_leaves_the_original_alone(tmp_path):
+    original = tmp_path / "run"
+    train("+exp=smoke", f"run_dir={original}", "total_steps=400", "eval.interval=400", cwd=tmp_path)
+    copy = tmp_path / "copy"
+    shutil.copytree(original, copy)
+    before = file_sizes(original)
+    train(f"resume={copy}", "total_steps=800", cwd=tmp_path)
+    assert file_sizes(original) == before
+    assert scalar_steps(copy / "logs" / "train" / "scalars" / "test" / "score.csv") == [400, 800]
+    lr = scalar_steps(copy / "logs" / "train" / "scalars" / "train" / "lr.csv")
+    assert lr[-1] > 400 and lr == sorted(set(lr))

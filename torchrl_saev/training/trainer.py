@@ -175,11 +175,17 @@ class Trainer:
 
     # -- pieces of the loop ----------------------------------------------------
     def _make_logger(self) -> Logger:
+        state = self._logger_state
+        if state is not None:
+            # TorchRL's state names its directory, absolute, and get_logger prefers it
+            # to logger_name: a copied run would log into the original's logs/, and a
+            # new logger.dir would be ignored
+            state = {**state, "log_dir": str(self.cfg.logger.dir), "exp_name": "train"}
         logger = get_logger(
             self.cfg.logger.backend,
             logger_name=str(self.cfg.logger.dir),
             experiment_name="train",
-            state_dict=self._logger_state,
+            state_dict=state,
         )
         if self._resumed and isinstance(logger, TensorboardLogger):
             # TorchRL opens its SummaryWriter without purge_step: reopen it so that
@@ -344,6 +350,10 @@ class Trainer:
             self._evaluate_and_save()
 
     def _evaluate_and_save(self) -> None:
+        # a resume re-plays only the checkpoint's own test: the earlier ones must be
+        # in scores.csv before it is written, or a kill leaves a gap. A test takes far
+        # less than an interval of training, so this rarely waits
+        self._record(self.testing.wait())
         # the SIL thread waits while the weights are copied: the tested and the saved
         # policy are both that of this step
         with self.parts.sil.paused() if self.parts.sil is not None else contextlib.nullcontext():
