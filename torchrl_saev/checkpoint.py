@@ -5,12 +5,17 @@ fsync'ed, then renamed over the old one, so killing the process at any moment
 leaves either the previous checkpoint or the new one, never a torn file. Loading
 uses ``torch.load(weights_only=True)``: a checkpoint holds tensors and plain
 Python values only, so a file from elsewhere cannot run code.
+
+Test hook: ``TORCHRL_SAEV_SLOW_WRITES=<seconds>`` makes every atomic write wait
+that long between writing its temp file and renaming it, so that a fault test can
+kill the process while a checkpoint or the SIL memory is being written.
 """
 
 from __future__ import annotations
 
 import os
 import tempfile
+import time
 from pathlib import Path
 from typing import Any
 
@@ -29,6 +34,7 @@ def atomic_write(path: str | os.PathLike, write) -> Path:
     try:
         with os.fdopen(fd, "wb") as f:
             write(f)
+            time.sleep(float(os.environ.get("TORCHRL_SAEV_SLOW_WRITES", 0)))
             f.flush()
             os.fsync(f.fileno())
         os.replace(tmp, path)
