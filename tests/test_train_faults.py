@@ -1,0 +1,105 @@
+"""A SIL run killed (``kill -9``) several times, twice in the middle of writing its
+checkpoint or its SIL memory, resumes to its target as if it had never stopped."""
+
+from __future__ import annotations
+
+import os
+import random
+import signal
+import subprocess
+import sys
+import time
+
+import pytest
+from test_train_sil import SIL_SMOKE
+from test_train_smoke import scores, train
+
+from torchrl_saev.checkpoint import load_checkpoint
+from torchrl_saev.replay.memory import SILMemory
+from torchrl_saev.training.resume import scalar_steps
+
+INTERVAL, TARGET = 400, 2000
+# every atomic write waits this long before its rename (torchrl_saev/checkpoint.py):
+# a window in which the temp file exists and a kill lands mid-write
+SLOW_WRITES = "1.5"
+
+
+def start(run_dir, *overrides: str) -> subprocess.Popen:
+    cmd = [sys.executable, "-m", "torchrl_saev.train", *overrides]
+    return subprocess.Popen(
+        cmd,
+        cwd=run_dir.parent,
+        start_new_session=True,  # its own process group: the kill takes the actors too
+        stdout=subprocess.DEVNULL,
+        stderr=subprocess.DEVNULL,
+        env={**os.environ, "TORCHRL_SAEV_SLOW_WRITES": SLOW_WRITES},
+    )
+
+
+def kill_when(proc: subprocess.Popen, ready, timeout: float = 300) -> None:
+    try:
+        deadline = time.time() + timeout
+        while not ready():
+            assert proc.poll() is None, "the run ended before it could be killed"
+            assert time.time() < deadline, "the moment to kill never came"
+            time.sleep(0.05)
+    finally:
+        os.killpg(proc.pid, signal.SIGKILL)
+        proc.wait()
+
+
+def writing(folder, name: str):
+    # atomic_write's temp file: .<name>.<random>.tmp, present until the rename
+    return lambda: any(folder.glob(f".{name}.*.tmp"))
+
+
+def training_for(run_dir, started: float, seconds: float):
+    def ready() -> bool:
+        rewritten = run_dir.joinpath("config.yaml").stat().st_mtime
+        return rewritten > started and time.time() > rewritten + seconds
+
+    return ready
+
+
+@pytest.mark.slow
+def test_a_run_killed_at_random_moments_resumes_to_its_target(tmp_path):
+    rng = random.Random(0)
+    run_dir = tmp_path / "run"
+    checkpoints = run_dir / "checkpoints"
+    settings = [*SIL_SMOKE, f"eval.interval={INTERVAL}", f"total_steps={TARGET}"]
+    settings += ["eval.steps=100", "logger.log_interval=100", "algo.sil.capacity=5000"]
+    checkpoint = checkpoints / "last.pt"
+
+    def after_first_checkpoint(moment):
+        return lambda: checkpoint.exists() and moment()
+
+    # 1: while the SIL memory of a later checkpoint is written (the first one's
+    # memory is written before any checkpoint, and a run without one restarts)
+    kill_when(
+        start(run_dir, *settings, f"run_dir={run_dir}"),
+        after_first_checkpoint(writing(checkpoints, "memory")),
+    )
+    resume = [f"resume={run_dir}", f"total_steps={TARGET}"]
+    # 2: while the checkpoint itself is written
+    kill_when(start(run_dir, *resume), writing(checkpoints, "last.pt"))
+    # 3, 4: at seeded random moments of training (timed from train()'s rewrite of
+    # config.yaml: the start-up before it has nothing to interrupt)
+    for _ in range(2):
+        started = run_dir.joinpath("config.yaml").stat().st_mtime
+        proc = start(run_dir, *resume)
+        kill_when(proc, training_for(run_dir, started, rng.uniform(0.0, 10.0)))
+    train(*resume, cwd=tmp_path)
+
+    steps = [int(r["step"]) for r in scores(run_dir)]
+    assert steps == list(range(INTERVAL, TARGET + 1, INTERVAL))
+    state = load_checkpoint(checkpoint)
+    assert state["step"] == TARGET
+    for path in (run_dir / "logs").rglob("scalars/**/*.csv"):
+        logged = scalar_steps(path)
+        assert logged == sorted(set(logged)), f"{path}: {logged}"
+    test_steps = scalar_steps(run_dir / "logs" / "train" / "scalars" / "test" / "score.csv")
+    assert test_steps == steps
+    cfg = state["config"]
+    memory = SILMemory(capacity=5000, frame_stack=cfg["env"]["frame_stack"])
+    memory.load(checkpoints / "memory")
+    assert len(memory) >= 256
