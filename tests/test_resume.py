@@ -13,9 +13,13 @@ from omegaconf import DictConfig
 from test_train_smoke import train
 
 from torchrl_saev.train import CONF_DIR, resumed_config
-from torchrl_saev.training.resume import ResumeError, scalar_steps
 from torchrl_saev.training.run_dir import RunDir
 from torchrl_saev.training.trainer import Trainer
+
+
+def scalar_steps(path) -> list[int]:
+    # read here, not with torchrl_saev's reader: these tests must fail on code without it
+    return [int(line.split(",")[0]) for line in path.read_text().splitlines()]
 
 
 def config(*overrides: str) -> DictConfig:
@@ -44,7 +48,7 @@ def stored_run(path, *overrides: str) -> RunDir:
 def test_resume_refuses_a_run_defining_change(tmp_path, override, key, old, new):
     run = stored_run(tmp_path / "run")
     before = run.config.read_bytes()
-    with pytest.raises(ResumeError) as err:
+    with pytest.raises(ValueError) as err:
         resumed_config(config(f"resume={run.path}"), [override])
     assert f"{key}: stored {old}, this run {new}" in str(err.value)
     assert run.config.read_bytes() == before
@@ -89,7 +93,7 @@ def cartpole_trainer(run_dir, *overrides: str) -> Trainer:
 
 def test_resume_refuses_a_checkpoint_of_another_run(tmp_path):
     cartpole_trainer(tmp_path, "game=Pong").save()
-    with pytest.raises(ResumeError, match="game: checkpoint .* 'Pong', this run 'Breakout'"):
+    with pytest.raises(ValueError, match="game: checkpoint .* 'Pong', this run 'Breakout'"):
         cartpole_trainer(tmp_path, "game=Breakout").resume(tmp_path)
     cartpole_trainer(tmp_path, "game=pong", "total_steps=10").resume(tmp_path)
 

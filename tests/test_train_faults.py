@@ -11,12 +11,12 @@ import sys
 import time
 
 import pytest
+from test_resume import scalar_steps
 from test_train_sil import SIL_SMOKE
 from test_train_smoke import scores, train
 
 from torchrl_saev.checkpoint import load_checkpoint
 from torchrl_saev.replay.memory import SILMemory
-from torchrl_saev.training.resume import scalar_steps
 
 INTERVAL, TARGET = 400, 2000
 # every atomic write waits this long before its rename (torchrl_saev/checkpoint.py):

@@ -164,8 +164,3 @@ def rewind_csv_logs(logger_dir: str | os.PathLike, step: int, keep_test_at_step:
             body = "".join(f"{s},{v}\n" for s, v in _scalar_rows(path) if s <= limit).encode()
             if body != path.read_bytes():
                 atomic_write(path, lambda f, body=body: f.write(body))
-
-
-def scalar_steps(path: str | os.PathLike) -> list[int]:
-    """The steps of a TorchRL CSVLogger scalar file, in file order."""
-    return [s for s, _ in _scalar_rows(Path(path))]

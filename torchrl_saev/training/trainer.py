@@ -67,7 +67,9 @@ class Trainer:
     weights on a separate env (in its own process with ``eval.background``), whose
     result is appended to ``scores.csv`` when it is done; ``cfg.resume`` (a run
     directory) continues from the last checkpoint with the same step count, and
-    plays that checkpoint's test again if its score had not been written.
+    plays that checkpoint's test again if its score had not been written (the scores
+    of earlier tests are written before a checkpoint is), with ``scores.csv`` and
+    the logger's files rewound to the checkpoint's step.
     """
 
     def __init__(self, cfg: DictConfig, parts: TrainingParts, network: GlobalNetwork | None = None):
