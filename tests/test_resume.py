@@ -56,8 +56,9 @@ def test_resume_refuses_a_run_defining_change(tmp_path, override, key, old, new)
 
 
 def test_resume_records_the_allowed_changes(tmp_path):
-    run = stored_run(tmp_path / "run")
+    run = stored_run(tmp_path / "run", "algo=a3ctb_sil")
     overrides = ["total_steps=10", "eval.steps=50", "collector.num_workers=3", "game=pong"]
+    overrides += ["algo=a3ctb_sil", "algo.sil.mode=interleaved"]
     resumed = resumed_config(config(f"resume={run.path}"), overrides)
     assert resumed.total_steps == 10 and resumed.collector.num_workers == 3
     # another spelling of the same game is no change
@@ -65,6 +66,7 @@ def test_resume_records_the_allowed_changes(tmp_path):
     history = yaml.safe_load((run.path / "resume_history.yaml").read_text())
     assert [h["changed"] for h in history] == [
         {
+            "algo.sil.mode": {"from": "async", "to": "interleaved"},
             "collector.num_workers": {"from": 1, "to": 3},
             "eval.steps": {"from": 125_000, "to": 50},
             "total_steps": {"from": 50_000_000, "to": 10},

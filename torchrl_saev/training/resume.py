@@ -41,6 +41,9 @@ RUN_DEFINING = (
     "collector.num_actors",
     "collector.t_max",
 )
+# how SIL is scheduled beside A3C (a thread, or rounds between updates): the same
+# algorithm; a run may go on in async mode after a deterministic start
+SCHEDULING = ("algo.sil.mode",)
 # set by resuming itself, never compared
 _NOT_COMPARED = ("resume", "run_dir")
 
@@ -85,7 +88,11 @@ def same_run_changes(
     game = changes.get("game")
     if game and all(isinstance(g, str) for g in game) and _same_game(*game):
         del changes["game"]  # another spelling of the same game
-    refused = {k: v for k, v in changes.items() if _covered(k, RUN_DEFINING)}
+    refused = {
+        k: v
+        for k, v in changes.items()
+        if _covered(k, RUN_DEFINING) and not _covered(k, SCHEDULING)
+    }
     if refused:
         lines = "; ".join(
             f"{k}: {stored_name} {a!r}, this run {b!r}" for k, (a, b) in refused.items()
