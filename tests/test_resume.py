@@ -12,8 +12,11 @@ from hydra import compose, initialize_config_dir
 from omegaconf import DictConfig
 from test_train_smoke import train
 
+from torchrl_saev.checkpoint import load_checkpoint
 from torchrl_saev.train import CONF_DIR, resumed_config
+from torchrl_saev.training import background_testing as bt
 from torchrl_saev.training.run_dir import RunDir
+from torchrl_saev.training.testing_score import TestingScore
 from torchrl_saev.training.trainer import Trainer
 
 
@@ -140,3 +143,32 @@ def test_resuming_a_copied_run_leaves_the_original_alone(tmp_path):
     assert scalar_steps(copy / "logs" / "train" / "scalars" / "test" / "score.csv") == [400, 800]
     lr = scalar_steps(copy / "logs" / "train" / "scalars" / "train" / "lr.csv")
     assert lr[-1] > 400 and lr == sorted(set(lr))
+
+
+class SlowTesting:
+    """The test of step 400 still playing when the checkpoint of step 800 is due."""
+
+    def __init__(self):
+        self.playing = [bt.TestResult(bt.TestRequest(400, 0.0, 10), TestingScore(1.0, 1, 10), 0.1)]
+
+    def poll(self) -> list[bt.TestResult]:
+        return []
+
+    def wait(self) -> list[bt.TestResult]:
+        done, self.playing = self.playing, []
+        return done
+
+    def submit(self, request: bt.TestRequest, network) -> None:
+        pass
+
+
+def test_a_checkpoint_is_written_after_the_earlier_scores(tmp_path):
+    # a resume plays the checkpoint's own test again, not those before it: they must
+    # be in scores.csv, or a kill leaves a gap
+    trainer = cartpole_trainer(tmp_path)
+    trainer.logger = trainer._make_logger()
+    trainer.testing = SlowTesting()
+    trainer.step = 800
+    trainer._evaluate_and_save()
+    assert trainer.run_dir.score_steps() == [400]
+    assert load_checkpoint(trainer.run_dir.checkpoint)["step"] == 800
