@@ -16,7 +16,6 @@ from torchrl_saev.checkpoint import load_checkpoint
 from torchrl_saev.train import CONF_DIR, resumed_config
 from torchrl_saev.training import background_testing as bt
 from torchrl_saev.training.run_dir import RunDir
-from torchrl_saev.training.testing_score import TestingScore
 from torchrl_saev.training.trainer import Trainer
 
 
@@ -149,7 +148,8 @@ class SlowTesting:
     """The test of step 400 still playing when the checkpoint of step 800 is due."""
 
     def __init__(self):
-        self.playing = [bt.TestResult(bt.TestRequest(400, 0.0, 10), TestingScore(1.0, 1, 10), 0.1)]
+        score = bt.TestingScore(1.0, 1, 10)
+        self.playing = [bt.TestResult(bt.TestRequest(400, 0.0, 10), score, 0.1)]
 
     def poll(self) -> list[bt.TestResult]:
         return []
