@@ -13,6 +13,7 @@ import torch
 from omegaconf import DictConfig, OmegaConf
 from tensordict import TensorDictBase
 from torchrl.record.loggers import Logger, get_logger
+from torchrl.record.loggers.tensorboard import TensorboardLogger
 from tqdm import tqdm
 
 from torchrl_saev.checkpoint import load_checkpoint, remove_stale_temps, save_checkpoint
@@ -24,6 +25,7 @@ from torchrl_saev.training.background_testing import TestRequest, TestResult, ma
 from torchrl_saev.training.collector import EnvMaker, make_collector
 from torchrl_saev.training.global_network import GlobalNetwork
 from torchrl_saev.training.optim import annealed_lr, set_lr
+from torchrl_saev.training.resume import flat_leaves, rewind_csv_logs, same_run_changes
 from torchrl_saev.training.run_dir import RunDir
 from torchrl_saev.training.sil_learner import SILLearner
 from torchrl_saev.training.testing_score import TestingScore, TorchRLTesting
@@ -66,7 +68,9 @@ class Trainer:
     weights on a separate env (in its own process with ``eval.background``), whose
     result is appended to ``scores.csv`` when it is done; ``cfg.resume`` (a run
     directory) continues from the last checkpoint with the same step count, and
-    plays that checkpoint's test again if its score had not been written.
+    plays that checkpoint's test again if its score had not been written (the scores
+    of earlier tests are written before a checkpoint is), with ``scores.csv`` and
+    the logger's files rewound to the checkpoint's step.
     """
 
     def __init__(self, cfg: DictConfig, parts: TrainingParts, network: GlobalNetwork | None = None):
@@ -141,6 +145,12 @@ class Trainer:
                 f"{self.network.optimizer_kind}: resume with optim.kind={saved_kind} "
                 "or start a new run"
             )
+        # the run directory's config.yaml was checked against the command line; the
+        # checkpoint is what is loaded: a config.yaml from another run must not pass.
+        # Keys an older checkpoint lacks are not compared
+        saved = flat_leaves(state.get("config") or {})
+        wanted = {k: v for k, v in flat_leaves(self.cfg).items() if k in saved}
+        same_run_changes(saved, wanted, str(run_dir), f"checkpoint {RunDir(run_dir).checkpoint}")
         self.parts.network.load_state_dict(state["network"])
         self.network.optimizer.load_state_dict(state["optimizer"])
         self.step, self.next_eval = int(state["step"]), int(state["next_eval"])
@@ -157,6 +167,10 @@ class Trainer:
             elif self.cfg.checkpoint.keep_memory:
                 log.warning("%s is missing: the SIL memory starts empty", memory)
         self.run_dir.truncate_scores(self.step)
+        if self.cfg.logger.backend == "csv":
+            # as scores.csv: rows after the checkpoint go, and the checkpoint's own
+            # test rows too when its score is not in scores.csv (it is played again)
+            rewind_csv_logs(self.cfg.logger.dir, self.step, self.step in self.run_dir.score_steps())
         self._resumed = True
         self._logger_state = state.get("logger")
         log.info("resumed %s at step %d", run_dir, self.step)
@@ -166,12 +180,26 @@ class Trainer:
 
     # -- pieces of the loop ----------------------------------------------------
     def _make_logger(self) -> Logger:
-        return get_logger(
+        state = self._logger_state
+        if state is not None:
+            # TorchRL's state names its directory, absolute, and get_logger prefers it
+            # to logger_name: a copied run would log into the original's logs/, and a
+            # new logger.dir would be ignored
+            state = {**state, "log_dir": str(self.cfg.logger.dir), "exp_name": "train"}
+        logger = get_logger(
             self.cfg.logger.backend,
             logger_name=str(self.cfg.logger.dir),
             experiment_name="train",
-            state_dict=self._logger_state,
+            state_dict=state,
         )
+        if self._resumed and isinstance(logger, TensorboardLogger):
+            # TorchRL opens its SummaryWriter without purge_step: reopen it so that
+            # TensorBoard drops the events logged after the checkpoint
+            from torch.utils.tensorboard import SummaryWriter
+
+            logger.experiment.close()
+            logger.experiment = SummaryWriter(log_dir=logger.log_dir, purge_step=self.step + 1)
+        return logger
 
     def _record(self, results: list[TestResult]) -> None:
         for result in results:
@@ -327,6 +355,10 @@ class Trainer:
             self._evaluate_and_save()
 
     def _evaluate_and_save(self) -> None:
+        # a resume re-plays only the checkpoint's own test: the earlier ones must be
+        # in scores.csv before it is written, or a kill leaves a gap. A test takes far
+        # less than an interval of training, so this rarely waits
+        self._record(self.testing.wait())
         # the SIL thread waits while the weights are copied: the tested and the saved
         # policy are both that of this step
         with self.parts.sil.paused() if self.parts.sil is not None else contextlib.nullcontext():
