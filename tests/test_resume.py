@@ -172,3 +172,27 @@ def test_a_checkpoint_is_written_after_the_earlier_scores(tmp_path):
     trainer._evaluate_and_save()
     assert trainer.run_dir.score_steps() == [400]
     assert load_checkpoint(trainer.run_dir.checkpoint)["step"] == 800
+
+
+def test_resume_purges_the_tensorboard_events_after_the_checkpoint(tmp_path):
+    event_accumulator = pytest.importorskip(
+        "tensorboard.backend.event_processing.event_accumulator",
+        reason="tensorboard is the optional extra torchrl_saev[tensorboard]",
+    )
+    first = cartpole_trainer(tmp_path, "logger.backend=tensorboard")
+    first.logger = first._make_logger()
+    for step in (100, 200, 300, 400, 500):
+        first.logger.log_scalar("train/x", float(step), step=step)
+    first.step, first.next_eval = 300, 1000
+    first.save()  # the run is killed at 500, its checkpoint is at 300
+    first.logger.experiment.close()
+    second = cartpole_trainer(tmp_path, "logger.backend=tensorboard")
+    second.resume(tmp_path)
+    second.logger = second._make_logger()
+    for step in (400, 500):
+        second.logger.log_scalar("train/x", -float(step), step=step)
+    second.logger.experiment.close()
+    events = event_accumulator.EventAccumulator(str(tmp_path / "logs" / "train"))
+    events.Reload()
+    scalars = [(e.step, e.value) for e in events.Scalars("train/x")]
+    assert scalars == [(100, 100.0), (200, 200.0), (300, 300.0), (400, -400.0), (500, -500.0)]
