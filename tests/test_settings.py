@@ -97,8 +97,13 @@ def test_cuda_without_a_gpu_is_said_in_our_words(tmp_path, key):
     ]
 
 
-@pytest.mark.skipif(importlib.util.find_spec("tensorboard") is not None, reason="installed")
-def test_tensorboard_without_the_package_names_the_extra(tmp_path):
+def test_tensorboard_without_the_package_names_the_extra(tmp_path, monkeypatch):
+    find_spec = importlib.util.find_spec  # the dev extra installs tensorboard: hide it
+    monkeypatch.setattr(
+        importlib.util,
+        "find_spec",
+        lambda name, *a: None if name == "tensorboard" else find_spec(name, *a),
+    )
     (found,) = problems(tmp_path, "logger.backend=tensorboard")
     assert "tensorboard package is not installed" in found
     assert "torchrl_saev[tensorboard]" in found
