@@ -55,21 +55,23 @@ class RunDir:
             f.flush()
             os.fsync(f.fileno())
 
+    def _score_rows(self) -> tuple[list[dict], list[dict]]:
+        """All rows of ``scores.csv`` and the complete ones (a crash can cut the last short)."""
+        if not self.scores.exists():
+            return [], []
+        with open(self.scores, newline="") as f:
+            rows = list(csv.DictReader(f))
+        return rows, [r for r in rows if None not in r.values()]
+
     def score_steps(self) -> list[int]:
         """The steps of the complete rows of ``scores.csv``."""
-        if not self.scores.exists():
-            return []
-        with open(self.scores, newline="") as f:
-            return [int(r["step"]) for r in csv.DictReader(f) if None not in r.values()]
+        return [int(r["step"]) for r in self._score_rows()[1]]
 
     def truncate_scores(self, step: int) -> None:
         """Drops rows written after ``step`` (a crash between a score and its checkpoint),
         and a last row a crash cut short."""
-        if not self.scores.exists():
-            return
-        with open(self.scores, newline="") as f:
-            rows = list(csv.DictReader(f))
-        kept = [r for r in rows if None not in r.values() and int(r["step"]) <= step]
+        rows, complete = self._score_rows()
+        kept = [r for r in complete if int(r["step"]) <= step]
         if len(kept) == len(rows):
             return
 
