@@ -41,7 +41,7 @@ from torchrl_saev.models import make_a3c_modules
 from torchrl_saev.objectives import TBA3CLoss
 from torchrl_saev.train import CONF_DIR, run
 from torchrl_saev.training.a3c_learner import A3CLearner
-from torchrl_saev.training.global_network import GlobalNetwork
+from torchrl_saev.training.shared_parameters import SharedParameters
 from torchrl_saev.training.optim import OPTIMIZERS, CompiledStep, make_optimizer
 
 T_MAX = 20
@@ -86,7 +86,7 @@ def learner_samples_per_s(updates: int, kind: str) -> float:
     modules = make_a3c_modules(NUM_ACTIONS)
     loss = TBA3CLoss(modules.actor, modules.critic, value_transform=paper_value_transform())
     learner = A3CLearner(
-        loss, GlobalNetwork.from_config(modules.network.parameters(), _optim_cfg(kind))
+        loss, SharedParameters.from_config(modules.network.parameters(), _optim_cfg(kind))
     )
     segment = fake_segment()
     for _ in range(3):  # warm-up (and compilation of the optimizer step)

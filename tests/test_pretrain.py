@@ -14,11 +14,22 @@ import torch
 from hydra import compose, initialize_config_dir
 from omegaconf import open_dict
 
-from torchrl_saev import pretrain as pt
 from torchrl_saev.checkpoint import CheckpointError, load_checkpoint, save_checkpoint
 from torchrl_saev.data import AtariHumanDemos
 from torchrl_saev.functional import paper_value_transform
 from torchrl_saev.models import make_a3c_modules
+from torchrl_saev.pretrain import pretrain_job
+from torchrl_saev.pretraining import cache as pt_cache
+from torchrl_saev.pretraining import loop as pt_loop
+from torchrl_saev.pretraining.cache import cache_path, run_pretraining
+from torchrl_saev.pretraining.data import build_data, demo_returns, make_sampler
+from torchrl_saev.pretraining.loop import (
+    build_pretrainer,
+    evaluate,
+    pretrain,
+    pretrain_info,
+    update_step,
+)
 from torchrl_saev.transfer import load_pretrained
 
 CONF = str(Path(__file__).resolve().parent.parent / "conf")
@@ -37,7 +48,7 @@ def one_thread(tmp_path_factory, monkeypatch):
     monkeypatch.setenv("TORCHRL_SAEV_DEMO_CACHE", str(tmp_path_factory.getbasetemp() / "memmap"))
 
 
-def config(tmp_path, *overrides: str):
+def hydra_config(tmp_path, *overrides: str):
     base = [
         "game=MsPacman",
         f"run_dir={tmp_path}/run",
@@ -51,6 +62,11 @@ def config(tmp_path, *overrides: str):
         return compose(config_name="config", overrides=[*base, *overrides])
 
 
+def config(tmp_path, *overrides: str):
+    """The pre-training job of the test config with ``overrides``."""
+    return pretrain_job(hydra_config(tmp_path, *overrides))
+
+
 def test_pretraining_lowers_loss_and_beats_the_majority_action(tmp_path):
     """300 updates of 32 at 88x88 on 256 real states (~37 passes): the network fits them.
 
@@ -59,15 +75,15 @@ def test_pretraining_lowers_loss_and_beats_the_majority_action(tmp_path):
     """
     cfg = config(tmp_path, "pretrain=sl", "pretrain.updates=300")
     torch.manual_seed(0)
-    data = pt.build_data(cfg)
+    data = build_data(cfg)
     train = data.train[torch.randperm(len(data.train))[:256]]
     majority = train["action"].bincount().max().item() / len(train)
-    trainer = pt.build_pretrainer(cfg, data.num_actions)
-    before = pt.evaluate(trainer, train)
-    sampler = pt.make_sampler(train, 32)
+    trainer = build_pretrainer(cfg, data.num_actions)
+    before = evaluate(trainer, train)
+    sampler = make_sampler(train, 32)
     for _ in range(300):
-        pt.update_step(trainer, sampler.sample())
-    after = pt.evaluate(trainer, train)
+        update_step(trainer, sampler.sample())
+    after = evaluate(trainer, train)
     assert after["loss_supervised"] < 0.5 * before["loss_supervised"]
     assert after["accuracy"] > majority + 0.1, (after["accuracy"], majority)
 
@@ -82,7 +98,7 @@ def test_run_pretraining_checkpoints_caches_and_transfers(tmp_path, monkeypatch)
         f"demos.episodes=[4,{EPISODE}]",
         "pretrain.eval_interval=2",
     )
-    path = pt.run_pretraining(cfg)
+    path = run_pretraining(cfg)
     assert path.parent == tmp_path / "cache" and path.name.startswith("MsPacman_sl_v_ae_")
     state = load_checkpoint(path)
     assert state["update"] == 4 and state["game"] == "MsPacman" and state["num_actions"] == 9
@@ -97,8 +113,8 @@ def test_run_pretraining_checkpoints_caches_and_transfers(tmp_path, monkeypatch)
     assert (scalars / "train" / "loss_reconstruction.csv").read_text().count("\n") == 2
     assert (scalars / "holdout" / "accuracy.csv").is_file()
     # a second run of the same configuration reuses the cache without training
-    monkeypatch.setattr(pt, "pretrain", lambda cfg: pytest.fail("pre-trained again"))
-    assert pt.run_pretraining(cfg) == path
+    monkeypatch.setattr(pt_cache, "pretrain", lambda job: pytest.fail("pre-trained again"))
+    assert run_pretraining(cfg) == path
     modules = make_a3c_modules(9)
     assert load_pretrained(modules, path, "all") == ["conv1", "conv2", "conv3", "fc1", "fc2", "fc3"]
     assert torch.equal(modules.network.fc3.weight, state["network"]["fc3.weight"])
@@ -106,10 +122,10 @@ def test_run_pretraining_checkpoints_caches_and_transfers(tmp_path, monkeypatch)
 
 def test_interrupted_run_resumes_to_the_same_weights(tmp_path, monkeypatch):
     overrides = ("pretrain=sl_v", "pretrain.updates=6", "pretrain.checkpoint_interval=3")
-    straight = load_checkpoint(pt.pretrain(config(tmp_path / "a", *overrides)))
+    straight = load_checkpoint(pretrain(config(tmp_path / "a", *overrides)))
     cfg = config(tmp_path / "b", *overrides)
     calls = {"n": 0}
-    real_step = pt.update_step
+    real_step = pt_loop.update_step
 
     def crash_at_five(trainer, batch):
         calls["n"] += 1
@@ -117,22 +133,22 @@ def test_interrupted_run_resumes_to_the_same_weights(tmp_path, monkeypatch):
             raise KeyboardInterrupt
         return real_step(trainer, batch)
 
-    monkeypatch.setattr(pt, "update_step", crash_at_five)
+    monkeypatch.setattr(pt_loop, "update_step", crash_at_five)
     with pytest.raises(KeyboardInterrupt):
-        pt.pretrain(cfg)
-    assert load_checkpoint(pt.progress_path(cfg))["update"] == 3
-    monkeypatch.setattr(pt, "update_step", real_step)
-    resumed = load_checkpoint(pt.pretrain(cfg))
+        pretrain(cfg)
+    assert load_checkpoint(cfg.progress_path)["update"] == 3
+    monkeypatch.setattr(pt_loop, "update_step", real_step)
+    resumed = load_checkpoint(pretrain(cfg))
     assert resumed["update"] == 6
     for key, value in straight["network"].items():
         assert torch.equal(value, resumed["network"][key]), key
     # another configuration must not continue this run's checkpoint
     with pytest.raises(ValueError, match="another pre-training configuration"):
-        pt.pretrain(config(tmp_path / "b", *overrides, "pretrain.lr=1e-3"))
+        pretrain(config(tmp_path / "b", *overrides, "pretrain.lr=1e-3"))
 
 
 def test_cache_key_covers_what_changes_the_weights(tmp_path):
-    name = pt.cache_path(config(tmp_path, "pretrain=sl_v")).name
+    name = cache_path(config(tmp_path, "pretrain=sl_v")).name
     same = [
         "pretrain.log_interval=7",
         "pretrain.eval_interval=9",
@@ -141,7 +157,7 @@ def test_cache_key_covers_what_changes_the_weights(tmp_path):
         "run_dir=/elsewhere",
     ]
     for override in same:
-        assert pt.cache_path(config(tmp_path, "pretrain=sl_v", override)).name == name, override
+        assert cache_path(config(tmp_path, "pretrain=sl_v", override)).name == name, override
     other = [
         "seed=1",
         "pretrain.value_weight=0.5",
@@ -152,46 +168,66 @@ def test_cache_key_covers_what_changes_the_weights(tmp_path):
         "loss.gamma=0.9",
     ]
     for override in other:
-        assert pt.cache_path(config(tmp_path, "pretrain=sl_v", override)).name != name, override
+        assert cache_path(config(tmp_path, "pretrain=sl_v", override)).name != name, override
     # [SL] does not train the value head, so the learner's return space does not matter
-    assert pt.cache_path(config(tmp_path, "pretrain=sl", "algo=a3c")) == pt.cache_path(
+    assert cache_path(config(tmp_path, "pretrain=sl", "algo=a3c")) == cache_path(
         config(tmp_path, "pretrain=sl")
     )
 
 
 def without_reduction(cfg):
-    """``cfg`` as stored by versions without ``pretrain.reconstruction_reduction``."""
+    """``cfg``'s job as stored by versions without ``pretrain.reconstruction_reduction``."""
     cfg = cfg.copy()
     with open_dict(cfg):
         del cfg.pretrain.reconstruction_reduction
-    return cfg
+    return pretrain_job(cfg)
 
 
 def test_reconstruction_reduction_is_hashed_only_with_reconstruction(tmp_path):
     for variant in ("sl", "sl_v"):
-        cfg = config(tmp_path, f"pretrain={variant}")
+        raw = hydra_config(tmp_path, f"pretrain={variant}")
         # the caches of earlier versions stay valid, whichever reduction is set
-        assert pt.cache_path(cfg) == pt.cache_path(without_reduction(cfg)), variant
+        assert cache_path(pretrain_job(raw)) == cache_path(without_reduction(raw)), variant
         summed = config(tmp_path, f"pretrain={variant}", "pretrain.reconstruction_reduction=sum")
-        assert pt.cache_path(summed) == pt.cache_path(cfg), variant
+        assert cache_path(summed) == cache_path(pretrain_job(raw)), variant
     for variant in ("sl_v_ae", "ae"):
-        cfg = config(tmp_path, f"pretrain={variant}")
+        raw = hydra_config(tmp_path, f"pretrain={variant}")
         summed = config(tmp_path, f"pretrain={variant}", "pretrain.reconstruction_reduction=sum")
-        assert pt.cache_path(summed) != pt.cache_path(cfg), variant
-        assert pt.cache_path(without_reduction(cfg)) != pt.cache_path(cfg), variant
+        assert cache_path(summed) != cache_path(pretrain_job(raw)), variant
+        assert cache_path(without_reduction(raw)) != cache_path(pretrain_job(raw)), variant
     # a run stored before the option existed resumes with the sum it was trained with
-    old = without_reduction(config(tmp_path, "pretrain=ae"))
-    assert pt.build_pretrainer(old, num_actions=9).loss.reconstruction_reduction == "sum"
+    old = without_reduction(hydra_config(tmp_path, "pretrain=ae"))
+    assert build_pretrainer(old, num_actions=9).loss.reconstruction_reduction == "sum"
     new = config(tmp_path, "pretrain=ae")
-    assert pt.build_pretrainer(new, num_actions=9).loss.reconstruction_reduction == "mean"
+    assert build_pretrainer(new, num_actions=9).loss.reconstruction_reduction == "mean"
+
+
+def test_default_cache_keys_are_those_of_earlier_versions(tmp_path):
+    """Cache files written before the pre-training package are still found: the names
+    below were computed by the earlier ``torchrl_saev.pretrain.cache_path``."""
+    expected = {
+        ("Pong", "a3ctb", "sl_v_ae"): "Pong_sl_v_ae_886e7b20d05dd562.pt",
+        ("Pong", "a3c", "sl_v"): "Pong_sl_v_44d71245e4f0483f.pt",
+        ("MsPacman", "a3ctb_sil", "sl"): "MsPacman_sl_eb470070b14cd419.pt",
+    }
+    for (game, algo, variant), name in expected.items():
+        job = pretrain_job(
+            compose_default(f"game={game}", f"algo={algo}", f"pretrain={variant}", "run_dir=/x")
+        )
+        assert cache_path(job).name == name, (game, algo, variant)
+
+
+def compose_default(*overrides: str):
+    with initialize_config_dir(config_dir=CONF, version_base=None):
+        return compose(config_name="config", overrides=list(overrides))
 
 
 def test_returns_are_in_the_learners_space(tmp_path):
     demos = AtariHumanDemos("MsPacman", root=DEMO_ROOT, episodes=[EPISODE])
     rows = demos.data
     h = paper_value_transform()
-    tb = pt.demo_returns(demos, config(tmp_path, "pretrain=sl_v", "algo=a3ctb"))
-    clipped = pt.demo_returns(demos, config(tmp_path, "pretrain=sl_v", "algo=a3c"))
+    tb = demo_returns(demos, config(tmp_path, "pretrain=sl_v", "algo=a3ctb").return_space)
+    clipped = demo_returns(demos, config(tmp_path, "pretrain=sl_v", "algo=a3c").return_space)
     # consecutive decision rows inside one life: the backup of each space
     t = ((rows["mask"][:-1] & rows["mask"][1:]) & ~rows["terminated"][:-1, 0]).nonzero()[:, 0]
     reward = rows["reward"][t]
@@ -209,12 +245,12 @@ def fake_cache(cfg, **changes) -> dict:
         "decoder": None,
         "update": 1,
         "config": {},
-        "key": pt.pretrain_key(cfg),
+        "key": cfg.key(),
         "game": "MsPacman",
         "num_actions": 9,
         "input_size": 88,
         "frame_stack": 4,
-        "pretrain": pt.pretrain_info(cfg),
+        "pretrain": pretrain_info(cfg),
     }
     state.update(changes)
     return {k: v for k, v in state.items() if v is not ...}
@@ -230,7 +266,7 @@ def _garbage(path, cfg):
 
 
 def _foreign_key(path, cfg):
-    save_checkpoint(fake_cache(cfg, key={**pt.pretrain_key(cfg), "seed": 99}), path)
+    save_checkpoint(fake_cache(cfg, key={**cfg.key(), "seed": 99}), path)
 
 
 def _no_network(path, cfg):
@@ -268,7 +304,7 @@ def stub_pretraining(monkeypatch, cfg) -> list:
         save_checkpoint({**fake_cache(cfg), "optimizer": {}, "rng": None, "logger": None}, path)
         return path
 
-    monkeypatch.setattr(pt, "pretrain", fake_pretrain)
+    monkeypatch.setattr(pt_cache, "pretrain", fake_pretrain)
     return calls
 
 
@@ -277,15 +313,15 @@ def test_a_bad_cache_entry_is_made_again(case, tmp_path, monkeypatch):
     damage, reason = BAD_CACHE[case]
     cfg = config(tmp_path, "pretrain=sl")
     calls = stub_pretraining(monkeypatch, cfg)
-    cached = pt.cache_path(cfg)
+    cached = cache_path(cfg)
     cached.parent.mkdir(parents=True)
     damage(cached, cfg)
     with pytest.warns(UserWarning, match=rf"pre-training cache {cached} {reason}"):
-        assert pt.run_pretraining(cfg) == cached
+        assert run_pretraining(cfg) == cached
     assert len(calls) == 1
-    assert load_checkpoint(cached)["key"] == pt.pretrain_key(cfg)
+    assert load_checkpoint(cached)["key"] == cfg.key()
     # now valid: reused without pre-training again
-    assert pt.run_pretraining(cfg) == cached and len(calls) == 1
+    assert run_pretraining(cfg) == cached and len(calls) == 1
 
 
 @pytest.mark.parametrize("case", list(BAD_CACHE))
@@ -296,25 +332,25 @@ def test_a_broken_given_checkpoint_is_an_error(case, tmp_path, monkeypatch):
     calls = stub_pretraining(monkeypatch, cfg)
     damage(given, cfg)
     if case == "foreign key":  # the user's file may come from any pre-training
-        assert pt.run_pretraining(cfg) == given
+        assert run_pretraining(cfg) == given
     else:
         with pytest.raises(CheckpointError, match=rf"pretrain.checkpoint={given} {reason}"):
-            pt.run_pretraining(cfg)
-    assert not calls and not pt.cache_path(cfg).exists()
+            run_pretraining(cfg)
+    assert not calls and not cache_path(cfg).exists()
 
 
 def test_checkpoint_option_and_config_errors(tmp_path):
     given = tmp_path / "given.pt"
     cfg = config(tmp_path, "pretrain=sl", f"pretrain.checkpoint={given}")
     save_checkpoint(fake_cache(cfg), given)
-    assert pt.run_pretraining(cfg) == given
+    assert run_pretraining(cfg) == given
     with pytest.raises(FileNotFoundError, match="missing.pt"):
-        pt.run_pretraining(
+        run_pretraining(
             config(tmp_path, "pretrain=sl", f"pretrain.checkpoint={tmp_path}/missing.pt")
         )
     with pytest.raises(ValueError, match="pretrain=none"):
-        pt.pretrain(config(tmp_path, "pretrain=none"))
+        pretrain(config(tmp_path, "pretrain=none"))
     with pytest.raises(ValueError, match=r"holdout_episodes \[3\] are not among"):
-        pt.build_data(config(tmp_path, "pretrain=sl", "pretrain.holdout_episodes=[3]"))
+        build_data(config(tmp_path, "pretrain=sl", "pretrain.holdout_episodes=[3]"))
     with pytest.raises(ValueError, match="leaves no episode"):
-        pt.build_data(config(tmp_path, "pretrain=sl", f"pretrain.holdout_episodes=[{EPISODE}]"))
+        build_data(config(tmp_path, "pretrain=sl", f"pretrain.holdout_episodes=[{EPISODE}]"))

@@ -17,7 +17,7 @@ import torchrl_saev
 from torchrl_saev.checkpoint import load_checkpoint, save_checkpoint
 from torchrl_saev.optim import RMSpropTF, rmsprop_tf
 from torchrl_saev.train import CONF_DIR
-from torchrl_saev.training.global_network import GlobalNetwork
+from torchrl_saev.training.shared_parameters import SharedParameters
 from torchrl_saev.training.trainer import Trainer
 
 SHAPES = [(3, 4), (5,)]
@@ -200,17 +200,17 @@ def test_config_picks_the_optimizer():
     with initialize_config_dir(config_dir=CONF_DIR, version_base=None):
         default = compose("config").optim
     assert default.kind == "tf"
-    net = GlobalNetwork.from_config(model.parameters(), default)
+    net = SharedParameters.from_config(model.parameters(), default)
     assert type(net.optimizer) is RMSpropTF and net.optimizer_kind == "tf"
     # a compiled step anneals a tensor lr, whichever the kind
     assert isinstance(net.optimizer.param_groups[0]["lr"], torch.Tensor)
 
-    net = GlobalNetwork.from_config(model.parameters(), optim_cfg(kind="torch"))
+    net = SharedParameters.from_config(model.parameters(), optim_cfg(kind="torch"))
     assert type(net.optimizer) is torch.optim.RMSprop and net.optimizer_kind == "torch"
     assert net.optimizer.param_groups[0]["eps"] == 1e-5
 
     with pytest.raises(ValueError, match=r"optim.kind='adam' is not one of \['tf', 'torch'\]"):
-        GlobalNetwork.from_config(model.parameters(), optim_cfg(kind="adam"))
+        SharedParameters.from_config(model.parameters(), optim_cfg(kind="adam"))
 
 
 def cartpole_trainer(run_dir, kind: str) -> Trainer:

@@ -11,7 +11,7 @@ import torch
 from tensordict import TensorDict
 
 from torchrl_saev.training.episodes import EpisodeQueue
-from torchrl_saev.training.global_network import GlobalNetwork
+from torchrl_saev.training.shared_parameters import SharedParameters
 from torchrl_saev.training.sil_learner import SILLearner
 
 ROUND = 0.03  # seconds a fake round takes
@@ -53,7 +53,7 @@ class SquareLoss(torch.nn.Module):
 def busy_sil() -> SILLearner:
     model = torch.nn.Linear(3, 1)
     local = copy.deepcopy(model)
-    network = GlobalNetwork(model.parameters(), torch.optim.SGD(model.parameters(), lr=1e-3), None)
+    network = SharedParameters(model.parameters(), torch.optim.SGD(model.parameters(), lr=1e-3), None)
     return SILLearner(
         SlowMemory(),
         SquareLoss(local),

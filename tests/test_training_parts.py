@@ -14,9 +14,9 @@ from torchrl_saev.checkpoint import remove_stale_temps
 from torchrl_saev.training.actor_index import ActorIndex
 from torchrl_saev.training.collector import actors_per_worker
 from torchrl_saev.training.episodes import EpisodeQueue
-from torchrl_saev.training.global_network import GlobalNetwork
+from torchrl_saev.training.shared_parameters import SharedParameters
 from torchrl_saev.training.optim import annealed_lr, set_lr
-from torchrl_saev.training.reward_shift import RewardShift
+from torchrl_saev.envs.reward_shift import RewardShift
 from torchrl_saev.training.run_dir import RunDir
 
 
@@ -95,7 +95,7 @@ def test_global_network_applies_a_clipped_rmsprop_step():
     torch.manual_seed(0)
     model = torch.nn.Linear(3, 2)
     reference = copy.deepcopy(model)
-    net = GlobalNetwork(
+    net = SharedParameters(
         model.parameters(), torch.optim.RMSprop(model.parameters(), lr=0.1, alpha=0.99), 0.5
     )
     x = torch.randn(4, 3)
@@ -148,7 +148,7 @@ def test_compiled_rmsprop_step_matches_eager_while_the_lr_anneals():
             "compile_step": True,
         }
     )
-    net = GlobalNetwork.from_config(model.parameters(), cfg)
+    net = SharedParameters.from_config(model.parameters(), cfg)
     assert isinstance(net.optimizer.param_groups[0]["lr"], torch.Tensor)
     ref_opt = torch.optim.RMSprop(reference.parameters(), lr=7e-4, alpha=0.99, eps=1e-5)
     for step in range(4):

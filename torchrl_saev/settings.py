@@ -20,8 +20,9 @@ from pathlib import Path
 import torch
 from omegaconf import DictConfig, OmegaConf
 
+from torchrl_saev.data.selection import demo_episodes
 from torchrl_saev.envs.games import UnknownGameError, resolve_game
-from torchrl_saev.objectives.saev import REDUCTIONS
+from torchrl_saev.pretraining.config import settings_problems
 from torchrl_saev.training.collector import actors_per_worker
 from torchrl_saev.training.optim import OPTIMIZERS
 from torchrl_saev.training.sil_learner import SIL_MODES
@@ -165,30 +166,15 @@ def pretrain_problems(cfg: DictConfig) -> list[str]:
     p = cfg.pretrain
     if p.name == "none":
         return [f"pretrain=none: choose a pre-training ({', '.join(PRETRAIN_OPTIONS)})"]
-    problems: list[str] = []
-    if not (p.supervised or p.value or p.reconstruction):
-        problems.append(
-            f"pretrain={p.name}: pretrain.supervised, pretrain.value and "
-            "pretrain.reconstruction are all false; at least one loss term must be on"
-        )
-    _positive_int(problems, cfg, "pretrain.updates", "minibatch updates")
-    _positive_int(problems, cfg, "pretrain.batch_size", "states per minibatch")
-    if p.get("reconstruction_reduction", "mean") not in REDUCTIONS:
-        problems.append(
-            f"pretrain.reconstruction_reduction={p.reconstruction_reduction}: "
-            f"expected {' or '.join(REDUCTIONS)}"
-        )
+    problems = settings_problems(OmegaConf.to_container(p, resolve=True))
     if p.get("checkpoint") and not Path(str(p.checkpoint)).expanduser().is_file():
         problems.append(f"pretrain.checkpoint={p.checkpoint}: no such file")
     return problems
 
 
 def _demo_problem(cfg: DictConfig) -> str | None:
-    # imported here: torchrl_saev.pretrain imports this module
-    from torchrl_saev.pretrain import demo_episodes
-
     try:
-        demo_episodes(cfg)
+        demo_episodes(cfg.game, cfg.demos.episodes)
     except ValueError as err:
         return f"demos.episodes={cfg.demos.episodes}: {err}"
     return None

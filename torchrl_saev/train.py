@@ -20,14 +20,29 @@ from omegaconf import DictConfig, OmegaConf, open_dict
 
 from torchrl_saev.checkpoint import load_checkpoint
 from torchrl_saev.envs import resolve_game
+from torchrl_saev.pretrain import pretrain_job, return_space
+from torchrl_saev.reporting.curves import plot_run_scores
+from torchrl_saev.return_space import ReturnSpace
+from torchrl_saev.run_dir import RunDir
 from torchrl_saev.settings import check_settings
+from torchrl_saev.training.atari_parts import AtariSetup
+from torchrl_saev.training.config import (
+    CollectorConfig,
+    EnvConfig,
+    EvalConfig,
+    LoggerConfig,
+    LossConfig,
+    OptimConfig,
+    SILConfig,
+    TrainerConfig,
+)
 from torchrl_saev.training.resume import (
     flat_leaves,
     rebase_run_paths,
     record_resume,
     same_run_changes,
 )
-from torchrl_saev.training.run_dir import RunDir
+from torchrl_saev.typed_config import from_mapping
 
 log = logging.getLogger("torchrl_saev.train")
 
@@ -42,7 +57,7 @@ def _is_leaf(cfg: DictConfig, key: str) -> bool:
     return node is not _ABSENT and not OmegaConf.is_config(node)
 
 
-def resumed_config(cfg: DictConfig, overrides: list[str]) -> DictConfig:
+def resume_train_config(cfg: DictConfig, overrides: list[str]) -> DictConfig:
     """The stored config of ``cfg.resume``, with the command line's ``key=value``
     overrides of its values (e.g. a larger ``total_steps``) applied on top; group
     choices (``algo=...``) are those of the stored run. Overrides of the keys that
@@ -66,39 +81,81 @@ def resumed_config(cfg: DictConfig, overrides: list[str]) -> DictConfig:
     return merged
 
 
-def transfer_pretrained(cfg: DictConfig, modules) -> list[str]:
+def _group(cfg: DictConfig, cls, key: str):
+    return from_mapping(cls, OmegaConf.to_container(cfg[key], resolve=True), prefix=f"{key}.")
+
+
+def trainer_config(cfg: DictConfig) -> TrainerConfig:
+    """The training loop's settings in ``cfg``, with ``cfg`` itself as the run's config."""
+    return TrainerConfig(
+        run_dir=str(cfg.run_dir),
+        total_steps=int(cfg.total_steps),
+        seed=int(cfg.seed),
+        device=str(cfg.device),
+        name=f"{cfg.game} {cfg.algo.name}",
+        collector=_group(cfg, CollectorConfig, "collector"),
+        eval=_group(cfg, EvalConfig, "eval"),
+        logger=_group(cfg, LoggerConfig, "logger"),
+        optim=_group(cfg, OptimConfig, "optim"),
+        keep_memory=bool(cfg.checkpoint.keep_memory),
+        config=OmegaConf.to_container(cfg, resolve=True),
+    )
+
+
+def atari_setup(cfg: DictConfig) -> AtariSetup:
+    """What the Atari parts of ``cfg`` are built from."""
+    return AtariSetup(
+        game=resolve_game(cfg.game),
+        return_space=return_space(cfg),
+        env=_group(cfg, EnvConfig, "env"),
+        loss=from_mapping(LossConfig, OmegaConf.to_container(cfg.loss), prefix="loss."),
+        sil=from_mapping(SILConfig, OmegaConf.to_container(cfg.algo.sil), prefix="algo.sil."),
+        eval=_group(cfg, EvalConfig, "eval"),
+        seed=int(cfg.seed),
+        device=str(cfg.device),
+        actor_device=str(cfg.collector.device),
+    )
+
+
+def transfer_pretrained(cfg: DictConfig, modules, space: ReturnSpace) -> list[str]:
     """Pre-trains (or reuses a cached pre-training) and copies its layers into ``modules``."""
     if cfg.pretrain.name == "none":
         return []
-    from torchrl_saev.pretrain import run_pretraining
+    from torchrl_saev.pretraining import run_pretraining
     from torchrl_saev.transfer import TransferError, load_pretrained
 
-    path = run_pretraining(cfg)
+    path = run_pretraining(pretrain_job(cfg))
     checkpoint = load_checkpoint(path)
     game = resolve_game(cfg.game)
     if checkpoint.get("game") != game:
         raise TransferError(f"{path} was pre-trained on {checkpoint.get('game')}, not {game}")
-    copied = load_pretrained(
-        modules, checkpoint, mode=cfg.transfer.mode, normalize=cfg.transfer.normalize_fc2
-    )
+    try:
+        copied = load_pretrained(
+            modules,
+            checkpoint,
+            mode=cfg.transfer.mode,
+            normalize=cfg.transfer.normalize_fc2,
+            return_space=space,
+        )
+    except TransferError as err:
+        raise TransferError(f"{path}: {err}") from None
     log.info("transferred %s from %s", ", ".join(copied), path)
     return copied
 
 
-def load_demonstrations(cfg: DictConfig, sil) -> int:
+def load_demonstrations(cfg: DictConfig, sil, space: ReturnSpace) -> int:
     """Puts the human demonstrations into the SIL memory, flagged ``is_demo``, with
     their rewards as the actors see them (clipped for plain A3C, shifted if set)."""
-    from torchrl_saev.data import AtariHumanDemos
-    from torchrl_saev.pretrain import demo_episodes
-    from torchrl_saev.training.atari_parts import learner_reward
+    from torchrl_saev.data import AtariHumanDemos, demo_episodes
 
+    game = resolve_game(cfg.game)
     demos = AtariHumanDemos(
-        resolve_game(cfg.game),
+        game,
         root=cfg.demos.root,
         download=cfg.demos.download,
-        episodes=demo_episodes(cfg),
+        episodes=demo_episodes(game, cfg.demos.episodes),
     )
-    rows = demos.data.exclude("reward").set("reward", learner_reward(demos.data["reward"], cfg))
+    rows = demos.data.exclude("reward").set("reward", space.reward(demos.data["reward"]))
     added = sil.memory.add_demonstrations(rows, input_size=cfg.env.input_size)
     log.info("loaded %d demonstration transitions into the SIL memory", added)
     return added
@@ -111,30 +168,33 @@ def run(cfg: DictConfig):
     cannot work."""
     check_settings(cfg)
     from torchrl_saev.training.atari_parts import build_modules, build_parts
-    from torchrl_saev.training.global_network import GlobalNetwork
+    from torchrl_saev.training.shared_parameters import SharedParameters
     from torchrl_saev.training.trainer import Trainer
 
     torch.manual_seed(cfg.seed)
-    modules = build_modules(cfg)
-    network = GlobalNetwork.from_config(modules.network.parameters(), cfg.optim)
-    parts = build_parts(cfg, modules, network)
-    trainer = Trainer(cfg, parts, network)
+    setup = atari_setup(cfg)
+    config = trainer_config(cfg)
+    modules = build_modules(setup)
+    shared = SharedParameters.from_config(modules.network.parameters(), config.optim)
+    parts = build_parts(setup, modules, shared)
+    trainer = Trainer(config, parts, shared, on_scores=plot_run_scores)
     if cfg.resume:
         trainer.resume(cfg.resume)
     else:
-        parts.extra_state["transferred"] = transfer_pretrained(cfg, modules)
+        parts.extra_state["transferred"] = transfer_pretrained(cfg, modules, setup.return_space)
         # pre-training seeds and draws from the global RNG only when it is not cached:
         # re-seed so that a run does not depend on whether the cache was hit
         torch.manual_seed(cfg.seed + 1)
-    if parts.sil is not None and cfg.algo.sil.load_demos and len(parts.sil.memory) == 0:
-        load_demonstrations(cfg, parts.sil)  # a resumed run without a saved memory too
+    if parts.sil is not None and setup.sil.load_demos and len(parts.sil.memory) == 0:
+        # a resumed run without a saved memory too
+        load_demonstrations(cfg, parts.sil, setup.return_space)
     return trainer.train()
 
 
 @hydra.main(config_path="../conf", config_name="config", version_base=None)
 def main(cfg: DictConfig) -> None:
     if cfg.resume:
-        cfg = resumed_config(cfg, list(HydraConfig.get().overrides.task))
+        cfg = resume_train_config(cfg, list(HydraConfig.get().overrides.task))
     score = run(cfg)
     if score is not None:
         log.info("final testing score %.1f over %d games", score.score, score.games)

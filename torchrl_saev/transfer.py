@@ -30,6 +30,7 @@ import torch
 
 from torchrl_saev.checkpoint import load_checkpoint
 from torchrl_saev.models import TRUNK_LAYERS, A3CModules, A3CNetwork
+from torchrl_saev.return_space import ReturnSpace
 
 logger = logging.getLogger(__name__)
 
@@ -90,6 +91,31 @@ def _check_input(network: A3CNetwork, checkpoint: Mapping[str, Any]) -> None:
         )
 
 
+def stored_return_space(checkpoint: Mapping[str, Any]) -> ReturnSpace | None:
+    """The return space the checkpoint's value head learned, or ``None`` when it learned
+    none (the value term was off) or the checkpoint predates the record of it."""
+    if not checkpoint.get("pretrain", {}).get("value_trained", True):
+        return None
+    if "return_space" in checkpoint:
+        return ReturnSpace.from_dict(checkpoint["return_space"])
+    key = checkpoint.get("key")
+    if isinstance(key, Mapping) and isinstance(key.get("returns"), Mapping):
+        return ReturnSpace.from_dict(key["returns"])  # written before "return_space" was
+    return None
+
+
+def check_return_space(checkpoint: Mapping[str, Any], learner: ReturnSpace) -> None:
+    """Refuses a checkpoint whose value head learned returns in another space than
+    ``learner``'s (the A3C critic would start on another scale), naming both."""
+    trained = stored_return_space(checkpoint)
+    if trained is not None and trained != learner:
+        raise TransferError(
+            f"the pre-trained value head learned {trained.describe()}, this run's learner "
+            f"uses {learner.describe()}: pre-train with this run's algo and loss settings "
+            "(the cache picks the matching one), or without the value term"
+        )
+
+
 def normalize_fc2(network: A3CNetwork) -> tuple[float, float]:
     """Divides fc2's weight by its largest absolute value and its bias by its own, in place.
 
@@ -128,6 +154,7 @@ def load_pretrained(
     checkpoint: str | os.PathLike | Mapping[str, Any],
     mode: str = "all",
     normalize: str | bool = "auto",
+    return_space: ReturnSpace | None = None,
 ) -> list[str]:
     """Copies the pre-trained layers of ``checkpoint`` into ``modules``' network.
 
@@ -140,6 +167,8 @@ def load_pretrained(
         normalize: rescale fc2 after copying it (:func:`normalize_fc2`): ``"auto"``
             when the value head was not pre-trained (the authors' rule), or ``True`` /
             ``False``.
+        return_space: the learner's; a checkpoint whose value head learned returns in
+            another space is refused (:func:`check_return_space`). ``None``: not checked.
 
     Returns:
         The names of the layers copied, e.g. ``["conv1", "conv2", "conv3", "fc1"]``.
@@ -147,7 +176,8 @@ def load_pretrained(
     Raises:
         TransferError: a layer of the checkpoint is missing or has another shape
             than the network's (another game's number of actions, another input
-            size or another network), naming the layer and both shapes.
+            size or another network), naming the layer and both shapes; or a value
+            head pre-trained in another return space than ``return_space``.
 
     Examples:
         >>> import warnings
@@ -167,6 +197,8 @@ def load_pretrained(
         checkpoint = load_checkpoint(checkpoint)
     source = _network_state(checkpoint)
     _check_input(network, checkpoint)
+    if return_space is not None:
+        check_return_space(checkpoint, return_space)
     info = checkpoint.get("pretrain", {})
     layers = transfer_layers(mode, info)
     rescale = wants_fc2_normalized(normalize, layers, info)

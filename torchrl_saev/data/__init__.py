@@ -5,6 +5,7 @@ from torchrl_saev.data.demos import PAPER_EPISODES, AtariHumanDemos, default_cac
 from torchrl_saev.data.download import DEFAULT_URL, DownloadError, download_demos
 from torchrl_saev.data.errors import DemoDataError
 from torchrl_saev.data.layout import DemoRecord, default_root, game_folder, read_demo_db
+from torchrl_saev.data.selection import demo_episodes
 from torchrl_saev.data.unpickler import UnsafePickleError, safe_load_pickle
 
 __all__ = [
@@ -18,6 +19,7 @@ __all__ = [
     "UnsafePickleError",
     "default_cache_dir",
     "default_root",
+    "demo_episodes",
     "download_demos",
     "game_folder",
     "read_demo_db",

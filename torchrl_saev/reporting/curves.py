@@ -17,7 +17,14 @@ import numpy as np
 from matplotlib.figure import Figure
 from matplotlib.ticker import FuncFormatter
 
-from torchrl_saev.reporting.runs import METHOD_ORDER, Run, format_steps, method_sort_key
+from torchrl_saev.reporting.runs import (
+    METHOD_ORDER,
+    Run,
+    format_steps,
+    load_run,
+    method_sort_key,
+)
+from torchrl_saev.run_dir import RunDir
 
 # The paper's figures: file name -> (title, methods). A3CTB+SIL is every figure's baseline.
 PAPER_FIGURES = {
@@ -156,3 +163,12 @@ def save_figure(fig: Figure, out_dir: Path, name: str = "curves", svg: bool = Fa
     for path in paths:
         fig.savefig(path, dpi=120)
     return paths
+
+
+def plot_run_scores(run_dir: RunDir) -> Path:
+    """Redraws ``<run_dir>/scores.png``: the run's testing score so far, as ``report``
+    draws it; the trainer's default ``on_scores`` callback."""
+    curves = compute_curves([load_run(run_dir.path)])
+    fig = plot_curves(curves, title=str(run_dir.path.name))
+    fig.savefig(run_dir.scores_figure, dpi=120)
+    return run_dir.scores_figure

@@ -19,8 +19,7 @@ import numpy as np
 from omegaconf import OmegaConf
 
 from torchrl_saev.envs.games import UnknownGameError, resolve_game
-
-SCORES_HEADER = ("step", "score", "games", "wall_time")
+from torchrl_saev.run_dir import SCORES_HEADER, RunDir
 
 # The paper's order of methods (Figures 1-3); methods not listed are sorted after these.
 METHOD_ORDER = (
@@ -175,10 +174,10 @@ def read_scores(path: Path) -> tuple[np.ndarray, np.ndarray]:
 
 def load_run(run_dir: Path) -> Run:
     """Reads one run directory."""
-    run_dir = Path(run_dir)
-    game, seed, method = read_config(run_dir / "config.yaml")
-    steps, scores = read_scores(run_dir / "scores.csv")
-    return Run(path=run_dir, game=game, seed=seed, method=method, steps=steps, scores=scores)
+    run = RunDir(run_dir)
+    game, seed, method = read_config(run.config)
+    steps, scores = read_scores(run.scores)
+    return Run(path=run.path, game=game, seed=seed, method=method, steps=steps, scores=scores)
 
 
 def find_runs(paths: Iterable[str | Path]) -> list[Run]:
@@ -191,12 +190,10 @@ def find_runs(paths: Iterable[str | Path]) -> list[Run]:
     for root in map(Path, paths):
         if not root.is_dir():
             raise ReportError(f"{root}: not a directory")
-        found = sorted(
-            p.parent for p in root.rglob("scores.csv") if (p.parent / "config.yaml").is_file()
-        )
+        found = [run.path for run in RunDir.find(root)]
         if not found:
             raise ReportError(
-                f"{root}: no runs found (no directory with config.yaml and scores.csv)"
+                f"{root}: no runs found (no directory with {RunDir.CONFIG} and {RunDir.SCORES})"
             )
         run_dirs.update((d.resolve(), None) for d in found)
     return one_run_per_seed([load_run(d) for d in run_dirs])

@@ -5,29 +5,28 @@ from __future__ import annotations
 import torch
 from tensordict import TensorDict, TensorDictBase
 
-from torchrl_saev.training.global_network import GlobalNetwork
-
-A3C_LOSS_KEYS = ("loss_objective", "loss_critic", "loss_entropy")
+from torchrl_saev.objectives.common import total_loss
+from torchrl_saev.training.shared_parameters import SharedParameters
 
 
 class A3CLearner:
-    """Applies a :class:`~torchrl_saev.objectives.TBA3CLoss` (or any loss returning
-    ``loss_objective``, ``loss_critic`` and ``loss_entropy``) segment by segment.
+    """Applies a :class:`~torchrl_saev.objectives.TBA3CLoss` (or any TorchRL loss module;
+    the sum of its ``loss_*`` entries is minimised) segment by segment.
 
     A collector batch ``[num_actors, t_max]`` holds one segment per actor; each
     segment is its own update, as each of A3C's actor-learners would have made
     it, rather than one large synchronous (A2C) batch.
     """
 
-    def __init__(self, loss_module: torch.nn.Module, network: GlobalNetwork):
+    def __init__(self, loss_module: torch.nn.Module, shared: SharedParameters):
         self.loss_module = loss_module
-        self.network = network
+        self.shared = shared
 
     def update(self, segment: TensorDictBase) -> TensorDict:
         """One update from a single segment ``[t_max]``; returns the detached losses."""
-        with self.network.lock:  # no other learner may step while our graph is alive
+        with self.shared.lock:  # no other learner may step while our graph is alive
             losses = self.loss_module(segment)
-            grad_norm = self.network.apply(sum(losses[key] for key in A3C_LOSS_KEYS))
+            grad_norm = self.shared.apply(total_loss(losses))
         out = losses.detach()
         out["grad_norm"] = torch.tensor(grad_norm)
         return out

@@ -16,6 +16,7 @@ from collections.abc import Callable, Sequence
 import torch
 
 from torchrl_saev.optim import RMSpropTF
+from torchrl_saev.training.config import OptimConfig
 
 log = logging.getLogger(__name__)
 
@@ -25,7 +26,7 @@ OPTIMIZERS: dict[str, type[torch.optim.Optimizer]] = {
 }
 
 
-def compiles_step(params: Sequence[torch.nn.Parameter], cfg) -> bool:
+def compiles_step(params: Sequence[torch.nn.Parameter], cfg: OptimConfig) -> bool:
     """Whether the optimizer step is fused with ``torch.compile`` (``optim.compile_step``).
 
     A3C steps the optimizer after every 20-sample segment, and on the CPU its
@@ -36,7 +37,7 @@ def compiles_step(params: Sequence[torch.nn.Parameter], cfg) -> bool:
     return bool(cfg.compile_step) and all(p.device.type == "cpu" for p in params)
 
 
-def make_optimizer(params: Sequence[torch.nn.Parameter], cfg) -> torch.optim.Optimizer:
+def make_optimizer(params: Sequence[torch.nn.Parameter], cfg: OptimConfig) -> torch.optim.Optimizer:
     """The RMSProp ``optim.kind`` names, with the paper's Table 2 settings (``cfg`` is
     the ``optim`` config group).
 

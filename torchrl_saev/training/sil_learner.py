@@ -1,8 +1,10 @@
 """The SIL learner of Algorithm 1: replay minibatches from D, update the global network.
 
 It runs beside the A3C learner either asynchronously (its own thread, as in
-the paper) or interleaved (called by the trainer after A3C updates, which is
-deterministic and what the tests use). The ``max_sample_ratio`` setting caps
+the paper) or interleaved (rounds run after A3C updates, which is deterministic
+and what the tests use). The trainer does not know which: it calls
+:meth:`SILLearner.begin`, :meth:`SILLearner.after_a3c_update` and
+:meth:`SILLearner.end`, and the mode decides what they do. The ``max_sample_ratio`` setting caps
 how many SIL samples it may consume per A3C sample, because on a small machine
 an unthrottled SIL thread takes the cores the actors need.
 """
@@ -16,13 +18,12 @@ from collections.abc import Iterator
 import torch
 from tensordict import TensorDict
 
+from torchrl_saev.objectives.common import total_loss
 from torchrl_saev.training.episodes import EpisodeQueue
-from torchrl_saev.training.global_network import GlobalNetwork
+from torchrl_saev.training.shared_parameters import SharedParameters
 
 #: ``algo.sil.mode``: a thread beside the A3C learner (the paper) or deterministic rounds
 SIL_MODES = ("async", "interleaved")
-
-SIL_LOSS_KEYS = ("loss_sil_policy", "loss_sil_value", "loss_sil_entropy")
 
 
 class SILLearner:
@@ -32,8 +33,8 @@ class SILLearner:
         memory: a :class:`~torchrl_saev.replay.SILMemory`.
         loss_module: a :class:`~torchrl_saev.objectives.SILLoss` on the learner's own
             copy of the network, whose parameters are ``local_params``.
-        network: the shared :class:`GlobalNetwork`.
-        local_params: the copy's parameters, in the order of ``network.params``;
+        shared: the global :class:`SharedParameters`.
+        local_params: the copy's parameters, in the order of ``shared.params``;
             synchronised from the global ones before each round.
         episodes: the actors' :class:`EpisodeQueue`.
         batch_size, minibatches, min_size: the paper's M = 4 minibatches of 512
@@ -41,13 +42,15 @@ class SILLearner:
         max_sample_ratio: at most this many SIL samples per A3C sample (``None``:
             no cap).
         rounds_per_update: in interleaved mode, SIL rounds per A3C update.
+        mode: ``"async"``, a thread of its own between :meth:`begin` and :meth:`end`
+            (the paper), or ``"interleaved"``, rounds run by :meth:`after_a3c_update`.
     """
 
     def __init__(
         self,
         memory,
         loss_module: torch.nn.Module,
-        network: GlobalNetwork,
+        shared: SharedParameters,
         episodes: EpisodeQueue,
         local_params: list[torch.nn.Parameter],
         *,
@@ -57,10 +60,14 @@ class SILLearner:
         max_sample_ratio: float | None = None,
         rounds_per_update: float = 1.0,
         device: torch.device | str = "cpu",
+        mode: str = "async",
     ):
+        if mode not in SIL_MODES:
+            raise ValueError(f"SILLearner: mode={mode!r}; expected one of {SIL_MODES}")
         self.memory = memory
         self.loss_module = loss_module
-        self.network = network
+        self.shared = shared
+        self.mode = mode
         self.episodes = episodes
         self.local_params = local_params
         self.batch_size = batch_size
@@ -104,9 +111,8 @@ class SILLearner:
     def _minibatch(self) -> TensorDict:
         batch = self.memory.sample(self.batch_size).to(self.device)
         losses = self.loss_module(batch)
-        total = sum(losses[k] for k in SIL_LOSS_KEYS if k in losses.keys())
-        grads = torch.autograd.grad(total, self.local_params, allow_unused=True)
-        self.network.apply_gradients(grads)
+        grads = torch.autograd.grad(total_loss(losses), self.local_params, allow_unused=True)
+        self.shared.apply_gradients(grads)
         if self.memory.prioritized:
             self.memory.update_priority(
                 batch["index"], batch["sil_priority"], generation=batch["index_generation"]
@@ -120,7 +126,7 @@ class SILLearner:
         self.drain()
         if not self.ready():
             return None
-        self.network.sync_to(self.local_params)
+        self.shared.sync_to(self.local_params)
         metrics = torch.stack([self._minibatch() for _ in range(self.minibatches)]).mean()
         self.rounds += 1
         self.last_metrics = metrics
@@ -129,6 +135,25 @@ class SILLearner:
     def record_a3c_samples(self, count: int) -> None:
         """Tells the learner how many samples the A3C learner consumed (for the ratio)."""
         self._a3c_samples += count
+
+    # the trainer's hooks: what they do depends on the mode
+    def begin(self) -> None:
+        """Before the first A3C update: starts the thread in async mode."""
+        if self.mode == "async":
+            self.start()
+
+    def after_a3c_update(self, samples: int, updates: int) -> None:
+        """After A3C consumed ``samples`` in ``updates`` updates: the rounds owed in
+        interleaved mode; in async mode, re-raises an error of the thread."""
+        self.record_a3c_samples(samples)
+        if self.mode == "interleaved":
+            self.run_interleaved(updates)
+        else:
+            self.check()
+
+    def end(self) -> None:
+        """After the last update: stops the thread (a no-op in interleaved mode)."""
+        self.stop()
 
     def run_interleaved(self, updates: int) -> int:
         """Interleaved mode: the rounds owed after ``updates`` A3C updates; returns how many ran."""

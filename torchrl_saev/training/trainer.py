@@ -4,29 +4,32 @@ from __future__ import annotations
 
 import contextlib
 import copy
+import dataclasses
 import logging
 import sys
 import time
+from collections.abc import Callable
 from dataclasses import dataclass, field
+from pathlib import Path
 
 import torch
-from omegaconf import DictConfig, OmegaConf
+from omegaconf import OmegaConf
 from tensordict import TensorDictBase
 from torchrl.record.loggers import Logger, get_logger
 from torchrl.record.loggers.tensorboard import TensorboardLogger
 from tqdm import tqdm
 
 from torchrl_saev.checkpoint import load_checkpoint, remove_stale_temps, save_checkpoint
-from torchrl_saev.reporting.curves import compute_curves, plot_curves, save_figure
-from torchrl_saev.reporting.runs import ReportError, load_run
+from torchrl_saev.return_space import ReturnSpace
+from torchrl_saev.run_dir import RunDir
 from torchrl_saev.settings import loop_problems, raise_problems
 from torchrl_saev.training.a3c_learner import A3CLearner
 from torchrl_saev.training.background_testing import TestRequest, TestResult, make_testing
 from torchrl_saev.training.collector import EnvMaker, make_collector
-from torchrl_saev.training.global_network import GlobalNetwork
+from torchrl_saev.training.config import TrainerConfig
 from torchrl_saev.training.optim import annealed_lr, set_lr
 from torchrl_saev.training.resume import flat_leaves, rewind_csv_logs, same_run_changes
-from torchrl_saev.training.run_dir import RunDir
+from torchrl_saev.training.shared_parameters import SharedParameters
 from torchrl_saev.training.sil_learner import SILLearner
 from torchrl_saev.training.testing_score import TestingScore, TorchRLTesting
 
@@ -42,6 +45,8 @@ class TrainingParts:
     whole-game score and its end. ``testing`` builds the player of the testing
     score (picklable: it may run in its own process); by default ``make_env`` with
     one env and the actor (:class:`~torchrl_saev.training.testing_score.TorchRLTesting`).
+    ``return_space`` is the learners' (stored in checkpoints; ``None`` when the parts
+    do not say).
     """
 
     network: torch.nn.Module
@@ -52,6 +57,7 @@ class TrainingParts:
     score_key: tuple = ("next", "episode_score")
     game_over_key: tuple = ("next", "game_over")
     testing: object | None = None
+    return_space: ReturnSpace | None = None
     extra_state: dict = field(default_factory=dict)
 
     def testing_spec(self, seed: int):
@@ -61,31 +67,41 @@ class TrainingParts:
 
 
 class Trainer:
-    """Runs A3C / A3CTB (+SIL) as configured by ``cfg`` (see ``conf/config.yaml``).
+    """Runs A3C / A3CTB (+SIL) on ``parts`` as ``config`` says.
 
     Counts agent steps (one env step = 4 frames); every ``eval.interval`` steps it
     writes a checkpoint atomically and starts the testing score of that step's
     weights on a separate env (in its own process with ``eval.background``), whose
-    result is appended to ``scores.csv`` when it is done; ``cfg.resume`` (a run
-    directory) continues from the last checkpoint with the same step count, and
+    result is appended to ``scores.csv`` when it is done, then calls
+    ``on_scores(run_dir)`` (``torchrl_saev.train`` redraws ``scores.png`` there).
+    :meth:`resume` (a run directory) continues from the last checkpoint with the same
+    step count, and
     plays that checkpoint's test again if its score had not been written (the scores
     of earlier tests are written before a checkpoint is), with ``scores.csv`` and
     the logger's files rewound to the checkpoint's step.
     """
 
-    def __init__(self, cfg: DictConfig, parts: TrainingParts, network: GlobalNetwork | None = None):
+    def __init__(
+        self,
+        config: TrainerConfig,
+        parts: TrainingParts,
+        shared: SharedParameters | None = None,
+        *,
+        on_scores: Callable[[RunDir], object] | None = None,
+    ):
         # also here for callers that build a Trainer without torchrl_saev.train's checks
-        raise_problems(loop_problems(cfg))
-        self.cfg = cfg
+        raise_problems(loop_problems(_loop_settings(config)))
+        self.config = config
         self.parts = parts
-        self.run_dir = RunDir(cfg.run_dir)
-        self.device = torch.device(cfg.device)
-        if network is None:
-            network = GlobalNetwork.from_config(parts.network.parameters(), cfg.optim)
-        self.network = network
-        self.a3c = A3CLearner(parts.loss_module, network)
+        self.run_dir = RunDir(config.run_dir)
+        self.device = torch.device(config.device)
+        if shared is None:
+            shared = SharedParameters.from_config(parts.network.parameters(), config.optim)
+        self.shared = shared
+        self.a3c = A3CLearner(parts.loss_module, shared)
+        self.on_scores = on_scores
         self.step = 0
-        self.next_eval = 0 if cfg.eval.at_start else cfg.eval.interval
+        self.next_eval = 0 if config.eval.at_start else config.eval.interval
         self.last_score: TestingScore | None = None
         self.start_time = time.time()
         self.wall_offset = 0.0
@@ -98,19 +114,21 @@ class Trainer:
 
     # -- state ---------------------------------------------------------------
     def state_dict(self) -> dict:
-        with self.network.lock:
+        with self.shared.lock:
             state = {
                 "network": {k: v.clone() for k, v in self.parts.network.state_dict().items()},
                 # state_dict() references the live RMSProp buffers: copy them here
-                "optimizer": copy.deepcopy(self.network.optimizer.state_dict()),
-                "optimizer_kind": self.network.optimizer_kind,
+                "optimizer": copy.deepcopy(self.shared.optimizer.state_dict()),
+                "optimizer_kind": self.shared.optimizer_kind,
             }
+        space = self.parts.return_space
         state.update(
             step=self.step,
-            updates=self.network.updates,
+            updates=self.shared.updates,
             next_eval=self.next_eval,
             wall_time=self.wall_time(),
-            config=OmegaConf.to_container(self.cfg, resolve=True),
+            config=copy.deepcopy(self.config.config),
+            return_space=None if space is None else space.to_dict(),
             rng=torch.get_rng_state(),
             logger=self.logger.state_dict() if hasattr(self.logger, "state_dict") else None,
             extra=dict(self.parts.extra_state),
@@ -124,7 +142,7 @@ class Trainer:
         leaves a memory a few episodes newer than the checkpoint, which is harmless
         for a replay memory."""
         sil = self.parts.sil
-        if sil is not None and self.cfg.checkpoint.keep_memory:
+        if sil is not None and self.config.keep_memory:
             sil.memory.save(self.run_dir.memory)
         save_checkpoint(self.state_dict(), self.run_dir.checkpoint)
 
@@ -138,23 +156,23 @@ class Trainer:
         # square from 0 vs from 1), so loading one into the other would go unnoticed;
         # checkpoints without the key predate RMSpropTF and used torch's RMSprop
         saved_kind = state.get("optimizer_kind", "torch")
-        if saved_kind != self.network.optimizer_kind:
+        if saved_kind != self.shared.optimizer_kind:
             raise ValueError(
                 f"checkpoint {RunDir(run_dir).checkpoint} was trained with "
                 f"optim.kind={saved_kind}; this run has optim.kind="
-                f"{self.network.optimizer_kind}: resume with optim.kind={saved_kind} "
+                f"{self.shared.optimizer_kind}: resume with optim.kind={saved_kind} "
                 "or start a new run"
             )
         # the run directory's config.yaml was checked against the command line; the
         # checkpoint is what is loaded: a config.yaml from another run must not pass.
         # Keys an older checkpoint lacks are not compared
         saved = flat_leaves(state.get("config") or {})
-        wanted = {k: v for k, v in flat_leaves(self.cfg).items() if k in saved}
+        wanted = {k: v for k, v in flat_leaves(self.config.config).items() if k in saved}
         same_run_changes(saved, wanted, str(run_dir), f"checkpoint {RunDir(run_dir).checkpoint}")
         self.parts.network.load_state_dict(state["network"])
-        self.network.optimizer.load_state_dict(state["optimizer"])
+        self.shared.optimizer.load_state_dict(state["optimizer"])
         self.step, self.next_eval = int(state["step"]), int(state["next_eval"])
-        self.network.updates = int(state["updates"])
+        self.shared.updates = int(state["updates"])
         self.wall_offset = float(state["wall_time"])
         torch.set_rng_state(state["rng"])
         self.parts.extra_state.update(state.get("extra", {}))
@@ -164,16 +182,22 @@ class Trainer:
             memory = RunDir(run_dir).memory
             if memory.exists():
                 sil.memory.load(memory)
-            elif self.cfg.checkpoint.keep_memory:
+            elif self.config.keep_memory:
                 log.warning("%s is missing: the SIL memory starts empty", memory)
         self.run_dir.truncate_scores(self.step)
-        if self.cfg.logger.backend == "csv":
+        if self.config.logger.backend == "csv":
             # as scores.csv: rows after the checkpoint go, and the checkpoint's own
             # test rows too when its score is not in scores.csv (it is played again)
-            rewind_csv_logs(self.cfg.logger.dir, self.step, self.step in self.run_dir.score_steps())
+            rewind_csv_logs(self.logger_dir, self.step, self.step in self.run_dir.score_steps())
         self._resumed = True
         self._logger_state = state.get("logger")
         log.info("resumed %s at step %d", run_dir, self.step)
+
+    @property
+    def logger_dir(self) -> Path:
+        """``logger.dir``, by default the run directory's ``logs/``."""
+        configured = self.config.logger.dir
+        return self.run_dir.logs if configured is None else Path(configured)
 
     def wall_time(self) -> float:
         return self.wall_offset + time.time() - self.start_time
@@ -185,10 +209,10 @@ class Trainer:
             # TorchRL's state names its directory, absolute, and get_logger prefers it
             # to logger_name: a copied run would log into the original's logs/, and a
             # new logger.dir would be ignored
-            state = {**state, "log_dir": str(self.cfg.logger.dir), "exp_name": "train"}
+            state = {**state, "log_dir": str(self.logger_dir), "exp_name": "train"}
         logger = get_logger(
-            self.cfg.logger.backend,
-            logger_name=str(self.cfg.logger.dir),
+            self.config.logger.backend,
+            logger_name=str(self.logger_dir),
             experiment_name="train",
             state_dict=state,
         )
@@ -218,21 +242,11 @@ class Trainer:
                 result.seconds,
                 score.steps / max(result.seconds, 1e-9),
             )
-        if results:
-            self._plot()
-
-    def _plot(self) -> None:
-        try:
-            self.plot_scores()
-        except ReportError as err:  # a figure is not worth stopping the training for
-            log.warning("scores.png not drawn: %s", err)
-
-    def plot_scores(self) -> None:
-        """Redraws ``scores.png``: the run's testing score so far, as ``report`` draws it."""
-        curves = compute_curves([load_run(self.run_dir.path)])
-        save_figure(
-            plot_curves(curves, title=str(self.run_dir.path.name)), self.run_dir.path, "scores"
-        )
+        if results and self.on_scores is not None:
+            try:
+                self.on_scores(self.run_dir)
+            except Exception as err:  # a figure is not worth stopping the training for
+                log.warning("on_scores(%s) failed: %r", self.run_dir.path, err)
 
     def _record_games(self, batch: TensorDictBase) -> None:
         over = batch[self.parts.game_over_key].reshape(-1)
@@ -250,31 +264,21 @@ class Trainer:
         for name, value in values.items():
             self.logger.log_scalar(name, value, step=self.step)
 
-    def _sil_after_update(self, batch: TensorDictBase) -> None:
-        sil = self.parts.sil
-        if sil is None:
-            return
-        sil.record_a3c_samples(batch.numel())
-        if self.cfg.algo.sil.mode == "interleaved":
-            sil.run_interleaved(updates=batch.shape[:-1].numel())
-        else:
-            sil.check()
-
     # -- the loop ----------------------------------------------------------------
     def train(self) -> TestingScore | None:
-        """Trains until ``cfg.total_steps`` agent steps; returns the last testing score."""
-        cfg = self.cfg
-        self.run_dir.write_config(cfg)
+        """Trains until ``total_steps`` agent steps; returns the last testing score."""
+        config = self.config
+        self.run_dir.write_config(config.config)
         self.logger = self._make_logger()
         self.testing = make_testing(
-            self.parts.testing_spec(cfg.seed + 10_000),
+            self.parts.testing_spec(config.seed + 10_000),
             self.parts.network,
             self.parts.actor,
-            background=cfg.eval.background,
+            background=config.eval.background,
         )
         try:
             self._retest_checkpoint()
-            if self.step < cfg.total_steps:
+            if self.step < config.total_steps:
                 self._train()
             self._record(self.testing.wait())
         finally:
@@ -288,67 +292,69 @@ class Trainer:
             self._submit_test()
 
     def _submit_test(self) -> None:
-        request = TestRequest(self.step, self.wall_time(), self.cfg.eval.steps)
+        request = TestRequest(self.step, self.wall_time(), self.config.eval.steps)
         self.testing.submit(request, self.parts.network)
         self._last_eval_step = self.step
 
     def _train(self) -> None:
-        cfg = self.cfg
+        config = self.config
         if self.step >= self.next_eval:
             self._evaluate_and_save()
         collector = make_collector(
             self.parts.make_env,
             self.parts.actor,
-            num_actors=cfg.collector.num_actors,
-            num_workers=cfg.collector.num_workers,
-            t_max=cfg.collector.t_max,
-            total_steps=cfg.total_steps - self.step,
-            seed=cfg.seed + self.step,
-            policy_device=cfg.collector.device,
+            num_actors=config.collector.num_actors,
+            num_workers=config.collector.num_workers,
+            t_max=config.collector.t_max,
+            total_steps=config.total_steps - self.step,
+            seed=config.seed + self.step,
+            policy_device=config.collector.device,
         )
         sil = self.parts.sil
-        if sil is not None and cfg.algo.sil.mode == "async":
-            sil.start()
+        if sil is not None:
+            sil.begin()
         bar = tqdm(
-            total=cfg.total_steps,
+            total=config.total_steps,
             initial=self.step,
             unit="step",
             dynamic_ncols=True,
             mininterval=1.0 if sys.stderr.isatty() else 30.0,
-            desc=f"{cfg.game} {cfg.algo.name}",
+            desc=config.name,
         )
+        optim = config.optim
         next_log, window_start, window_steps = self.step, time.time(), 0
         try:
             for batch in collector:
-                lr = annealed_lr(cfg.optim.lr, self.step, cfg.total_steps, cfg.optim.anneal_lr)
-                set_lr(self.network.optimizer, lr)
+                lr = annealed_lr(optim.lr, self.step, config.total_steps, optim.anneal_lr)
+                set_lr(self.shared.optimizer, lr)
                 metrics = self.a3c.update_batch(batch.to(self.device))
-                if self.device.type != "cpu" or cfg.collector.device != "cpu":
+                if self.device.type != "cpu" or config.collector.device != "cpu":
                     collector.update_policy_weights_()
                 if sil is not None:
                     sil.episodes.add_batch(batch)
                 self._record_games(batch)
                 self.step += batch.numel()
                 window_steps += batch.numel()
-                self._sil_after_update(batch)
+                if sil is not None:
+                    sil.after_a3c_update(batch.numel(), updates=batch.shape[:-1].numel())
                 bar.update(batch.numel())
                 if self.step >= next_log:
                     rate = window_steps / max(time.time() - window_start, 1e-9)
                     self._log_training(metrics, lr, rate)
                     test = "-" if self.last_score is None else f"{self.last_score.score:.1f}"
                     bar.set_postfix(sps=f"{rate:.0f}", test=test, refresh=False)
-                    next_log = self.step + cfg.logger.log_interval
+                    next_log = self.step + config.logger.log_interval
                     window_start, window_steps = time.time(), 0
                 self._record(self.testing.poll())
                 if self.step >= self.next_eval:
                     self._evaluate_and_save()
-                if self.step >= cfg.total_steps:
+                if self.step >= config.total_steps:
                     break
         finally:
             bar.close()
             try:
                 if sil is not None:
-                    sil.stop()
+                    sil.end()
             finally:
                 collector.shutdown()
         if self._last_eval_step < self.step:
@@ -363,6 +369,13 @@ class Trainer:
         # policy are both that of this step
         with self.parts.sil.paused() if self.parts.sil is not None else contextlib.nullcontext():
             while self.next_eval <= self.step:
-                self.next_eval += self.cfg.eval.interval
+                self.next_eval += self.config.eval.interval
             self.save()
             self._submit_test()
+
+
+def _loop_settings(config: TrainerConfig):
+    """``config``'s loop settings as the config keys :func:`loop_problems` names."""
+    return OmegaConf.create(
+        {f.name: getattr(config, f.name) for f in dataclasses.fields(config) if f.name != "config"}
+    )

@@ -1,4 +1,4 @@
-"""Asynchronous updates of the one global network by several learners.
+"""The global parameters shared by the learners: their optimizer, clipping and lock.
 
 The A3C learner and the SIL learner (a thread of its own) both update the same
 parameters through the same RMSProp, as in the paper. Gradients are computed with
@@ -18,8 +18,8 @@ import threading
 from collections.abc import Callable, Iterable
 
 import torch
-from omegaconf import DictConfig
 
+from torchrl_saev.training.config import OptimConfig
 from torchrl_saev.training.optim import (
     CompiledStep,
     compiles_step,
@@ -28,8 +28,9 @@ from torchrl_saev.training.optim import (
 )
 
 
-class GlobalNetwork:
-    """Owns the shared parameters, their optimizer and the lock that serialises steps."""
+class SharedParameters:
+    """The paper's global parameters theta: the parameters every learner updates, their
+    one optimizer, the gradient clipping and the lock that serialises steps."""
 
     def __init__(
         self,
@@ -48,9 +49,11 @@ class GlobalNetwork:
         self.updates = 0
 
     @classmethod
-    def from_config(cls, params: Iterable[torch.nn.Parameter], cfg: DictConfig) -> GlobalNetwork:
-        """The shared RMSProp of ``optim.kind`` (``cfg`` is the ``optim`` group), clipped
-        at ``max_grad_norm``, its step compiled when ``optim.compile_step`` allows."""
+    def from_config(
+        cls, params: Iterable[torch.nn.Parameter], cfg: OptimConfig
+    ) -> SharedParameters:
+        """The shared RMSProp of ``cfg.kind``, clipped at ``cfg.max_grad_norm``, its step
+        compiled when ``cfg.compile_step`` allows."""
         params = [p for p in params if p.requires_grad]
         optimizer = make_optimizer(params, cfg)
         step = CompiledStep(optimizer) if compiles_step(params, cfg) else None

@@ -1,4 +1,4 @@
-"""Files of one training run: resolved config, testing-score CSV, checkpoints.
+"""The layout of one run directory; every file name of it lives here.
 
 ``<run_dir>/config.yaml``            the resolved config
 ``<run_dir>/scores.csv``             ``step,score,games,wall_time``, one row per testing score
@@ -6,31 +6,52 @@
 ``<run_dir>/checkpoints/last.pt``    network, optimizer, counters (atomic)
 ``<run_dir>/checkpoints/memory``     the SIL memory of the last checkpoint (one file)
 ``<run_dir>/logs/``                  TorchRL logger output, CSV or TensorBoard (``logger.dir``)
+``<run_dir>/pretrain/last.pt``       the resumable pre-training checkpoint
+``<run_dir>/resume_history.yaml``    the settings each resume changed
 """
 
 from __future__ import annotations
 
 import csv
 import os
+from collections.abc import Iterator, Mapping
 from pathlib import Path
+from typing import Any
 
-from omegaconf import DictConfig, OmegaConf
+from omegaconf import OmegaConf
 
 from torchrl_saev.checkpoint import atomic_write
-from torchrl_saev.reporting.runs import SCORES_HEADER
+
+SCORES_HEADER = ("step", "score", "games", "wall_time")
 
 
 class RunDir:
+    """One run directory: its files' paths and the writes of ``scores.csv``.
+
+    Nothing is created by building one or reading a run; the first write creates
+    the directory.
+    """
+
+    CONFIG = "config.yaml"
+    SCORES = "scores.csv"
+
     def __init__(self, path: str | os.PathLike):
-        self.path = Path(path)  # created by the first write, not by reading a run
+        self.path = Path(path)
+
+    def __repr__(self) -> str:
+        return f"RunDir({str(self.path)!r})"
 
     @property
     def config(self) -> Path:
-        return self.path / "config.yaml"
+        return self.path / self.CONFIG
 
     @property
     def scores(self) -> Path:
-        return self.path / "scores.csv"
+        return self.path / self.SCORES
+
+    @property
+    def scores_figure(self) -> Path:
+        return self.path / "scores.png"
 
     @property
     def checkpoint(self) -> Path:
@@ -40,8 +61,34 @@ class RunDir:
     def memory(self) -> Path:
         return self.path / "checkpoints" / "memory"
 
-    def write_config(self, cfg: DictConfig) -> None:
-        text = OmegaConf.to_yaml(cfg, resolve=True).encode()
+    @property
+    def logs(self) -> Path:
+        """The default ``logger.dir``."""
+        return self.path / "logs"
+
+    @property
+    def pretrain_checkpoint(self) -> Path:
+        return self.path / "pretrain" / "last.pt"
+
+    @property
+    def resume_history(self) -> Path:
+        return self.path / "resume_history.yaml"
+
+    def is_run(self) -> bool:
+        """Whether this directory holds a training run (its config and scores)."""
+        return self.config.is_file() and self.scores.is_file()
+
+    @classmethod
+    def find(cls, root: str | os.PathLike) -> Iterator[RunDir]:
+        """Every run directory under ``root`` (``root`` itself included), sorted."""
+        for scores in sorted(Path(root).rglob(cls.SCORES)):
+            run = cls(scores.parent)
+            if run.config.is_file():
+                yield run
+
+    def write_config(self, config: Mapping[str, Any]) -> None:
+        """Writes the resolved ``config`` (a mapping or ``DictConfig``) to ``config.yaml``."""
+        text = OmegaConf.to_yaml(OmegaConf.create(config), resolve=True).encode()
         atomic_write(self.config, lambda f: f.write(text))
 
     def append_score(self, step: int, score: float, games: int, wall_time: float) -> None:

@@ -1,0 +1,230 @@
+"""The pre-training loop: Adam on :class:`~torchrl_saev.objectives.saev.SAEVLoss`
+minibatches, held-out evaluation, TorchRL logging and resumable checkpoints.
+
+Adam (lr 5e-4, eps 1e-5, betas 0.9/0.999) for ``updates`` minibatches of
+``batch_size`` states sampled uniformly (with replacement) from the demonstrations,
+as in Table 2. The value head learns the demonstration return ``G`` in the job's
+return space, the one the A3C learner will use after transfer, so fc3 predicts the
+quantity the learner's critic regresses to.
+"""
+
+from __future__ import annotations
+
+import logging
+import sys
+from dataclasses import dataclass
+from pathlib import Path
+from typing import Any
+
+import torch
+from tensordict import TensorDict, TensorDictBase
+from torchrl.record.loggers import Logger, get_logger
+from tqdm import tqdm
+
+from torchrl_saev.checkpoint import load_checkpoint, save_checkpoint
+from torchrl_saev.models import A3CModules, make_a3c_modules
+from torchrl_saev.models.decoder import make_decoder
+from torchrl_saev.objectives.common import total_loss
+from torchrl_saev.objectives.saev import SAEVLoss
+from torchrl_saev.pretraining.config import PretrainJob
+from torchrl_saev.pretraining.data import DemoData, build_data, make_sampler
+
+log = logging.getLogger("torchrl_saev.pretrain")
+
+_EVAL_CHUNK = 256
+
+
+@dataclass
+class Pretrainer:
+    """The network being pre-trained, its decoder (``None`` without reconstruction), the loss
+    and the Adam optimizer over the network's and the decoder's parameters."""
+
+    modules: A3CModules
+    decoder: Any
+    loss: SAEVLoss
+    optimizer: torch.optim.Optimizer
+
+
+def build_pretrainer(job: PretrainJob, num_actions: int) -> Pretrainer:
+    p = job.settings
+    modules = make_a3c_modules(num_actions, job.input_size, job.frame_stack, device=job.device)
+    decoder = make_decoder(modules) if p.reconstruction else None
+    loss = SAEVLoss(
+        modules.actor,
+        modules.critic,
+        decoder,
+        supervised=p.supervised,
+        value=p.value,
+        reconstruction=p.reconstruction,
+        supervised_weight=p.supervised_weight,
+        value_weight=p.value_weight,
+        reconstruction_weight=p.reconstruction_weight,
+        reconstruction_reduction=p.reconstruction_reduction,
+        l2=p.l2,
+    )
+    params = list(modules.network.parameters())
+    if decoder is not None:
+        params += list(decoder.parameters())
+    optimizer = torch.optim.Adam(params, lr=p.lr, eps=p.eps, betas=p.betas)
+    return Pretrainer(modules, decoder, loss, optimizer)
+
+
+def update_step(trainer: Pretrainer, batch: TensorDictBase) -> TensorDict:
+    """One Adam step on a minibatch; returns the detached loss terms, ``loss`` and ``accuracy``."""
+    out = trainer.loss(batch)
+    loss = total_loss(out)
+    trainer.optimizer.zero_grad(set_to_none=True)
+    loss.backward()
+    trainer.optimizer.step()
+    out["loss"] = loss
+    return out.detach()
+
+
+@torch.no_grad()
+def evaluate(trainer: Pretrainer, data: TensorDict, device: torch.device | str = "cpu") -> dict:
+    """Mean loss terms and accuracy over ``data`` (e.g. the held-out episodes)."""
+    sums: dict[str, float] = {}
+    for start in range(0, len(data), _EVAL_CHUNK):
+        chunk = data[start : start + _EVAL_CHUNK].to(device)
+        out = trainer.loss(chunk)
+        out["loss"] = total_loss(out)
+        for key, value in out.items():
+            sums[key] = sums.get(key, 0.0) + float(value) * len(chunk)
+    return {key: value / len(data) for key, value in sums.items()}
+
+
+def pretrain_info(job: PretrainJob) -> dict[str, Any]:
+    """The checkpoint's ``"pretrain"`` entry; transfer reads which heads were trained."""
+    p = job.settings
+    return {
+        "name": p.name,
+        "label": p.label,
+        "supervised": p.supervised,
+        "value": p.value,
+        "reconstruction": p.reconstruction,
+        "policy_trained": p.supervised,
+        "value_trained": p.value,
+        "updates": p.updates,
+    }
+
+
+def checkpoint_state(
+    job: PretrainJob, trainer: Pretrainer, update: int, num_actions: int, logger: Logger | None
+) -> dict[str, Any]:
+    return {
+        "network": trainer.modules.network.state_dict(),
+        "decoder": None if trainer.decoder is None else trainer.decoder.module.state_dict(),
+        "optimizer": trainer.optimizer.state_dict(),
+        "update": update,
+        "rng": torch.get_rng_state(),
+        "logger": None if logger is None else logger.state_dict(),
+        "config": job.config,
+        "key": job.key(),
+        "game": job.game,
+        "num_actions": num_actions,
+        "input_size": job.input_size,
+        "frame_stack": job.frame_stack,
+        "pretrain": pretrain_info(job),
+        "return_space": job.return_space.to_dict(),
+    }
+
+
+def restore(trainer: Pretrainer, state: dict[str, Any]) -> int:
+    """Loads a checkpoint's weights, optimizer and RNG state; returns its update count."""
+    trainer.modules.network.load_state_dict(state["network"])
+    if trainer.decoder is not None:
+        trainer.decoder.module.load_state_dict(state["decoder"])
+    trainer.optimizer.load_state_dict(state["optimizer"])
+    torch.set_rng_state(state["rng"])
+    return int(state["update"])
+
+
+def make_logger(job: PretrainJob, state: dict | None) -> Logger | None:
+    if not job.logger_backend:
+        return None
+    return get_logger(
+        job.logger_backend,
+        logger_name=str(job.log_dir),
+        experiment_name="pretrain",
+        state_dict=state,
+    )
+
+
+def log_scalars(logger: Logger | None, prefix: str, values: dict, step: int) -> None:
+    if logger is None:
+        return
+    for key, value in values.items():
+        logger.log_scalar(f"{prefix}/{key}", float(value), step=step)
+
+
+def _resume(job: PretrainJob, trainer: Pretrainer) -> tuple[int, dict | None]:
+    """The update count and logger state of ``job``'s ``last.pt``, restored into ``trainer``;
+    ``(0, None)`` when there is none yet."""
+    path = job.progress_path
+    if not path.is_file():
+        return 0, None
+    state = load_checkpoint(path)
+    if state.get("key") != job.key():
+        raise ValueError(
+            f"{path} was written by another pre-training configuration: "
+            f"{state.get('key')} != {job.key()}; use another run directory"
+        )
+    update = restore(trainer, state)
+    log.info("resumed pre-training from %s at update %d", path, update)
+    return update, state.get("logger")
+
+
+def _log_progress(
+    job: PretrainJob, data: DemoData, trainer: Pretrainer, logger, bar, update: int, out
+) -> None:
+    p = job.settings
+    last = update == p.updates
+    if update % p.log_interval == 0 or last:
+        log_scalars(logger, "train", dict(out.items()), update)
+        bar.set_postfix(
+            loss=f"{float(out['loss']):.4g}",
+            acc=f"{float(out.get('accuracy', float('nan'))):.3f}",
+        )
+    if data.holdout is not None and (update % p.eval_interval == 0 or last):
+        held = evaluate(trainer, data.holdout, job.device)
+        log_scalars(logger, "holdout", held, update)
+        log.info(
+            "update %d held-out: %s",
+            update,
+            ", ".join(f"{k} {v:.4g}" for k, v in sorted(held.items())),
+        )
+
+
+def pretrain(job: PretrainJob) -> Path:
+    """Trains from scratch, or from ``<run_dir>/pretrain/last.pt`` when it is this job's;
+    returns that checkpoint's path once ``settings.updates`` are done."""
+    p = job.settings
+    torch.manual_seed(job.seed)
+    data = build_data(job)
+    trainer = build_pretrainer(job, data.num_actions)
+    update, logger_state = _resume(job, trainer)
+    logger = make_logger(job, logger_state)
+    sampler = make_sampler(data.train, p.batch_size)
+    log.info(
+        "pre-training [%s] on %d states (%d held out), %d actions",
+        p.name,
+        len(data.train),
+        0 if data.holdout is None else len(data.holdout),
+        data.num_actions,
+    )
+    bar = tqdm(
+        range(update + 1, p.updates + 1),
+        initial=update,
+        total=p.updates,
+        desc=f"pretrain {p.label or p.name}",
+        dynamic_ncols=True,
+        mininterval=1.0 if sys.stderr.isatty() else 30.0,
+    )
+    for update in bar:
+        out = update_step(trainer, sampler.sample().to(job.device))
+        _log_progress(job, data, trainer, logger, bar, update, out)
+        if update % p.checkpoint_interval == 0 or update == p.updates:
+            state = checkpoint_state(job, trainer, update, data.num_actions, logger)
+            save_checkpoint(state, job.progress_path)
+    bar.close()
+    return job.progress_path

@@ -1,0 +1,118 @@
+"""The training loop's typed settings; the defaults are the paper's (Table 2).
+
+Each dataclass mirrors one group of ``conf/config.yaml`` (``torchrl_saev.train`` builds
+them with :func:`~torchrl_saev.typed_config.from_mapping`); a library user builds them
+directly, e.g. ``TrainerConfig(run_dir="runs/x", total_steps=60_000)``.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+from typing import Any
+
+
+@dataclass(frozen=True)
+class EnvConfig:
+    """``env.*``: the Atari preprocessing."""
+
+    input_size: int = 88
+    frame_stack: int = 4
+    noop_max: int = 30
+    episodic_life: bool = True
+
+
+@dataclass(frozen=True)
+class CollectorConfig:
+    """``collector.*``: A3C's ``num_actors`` actor-learners packed into ``num_workers``
+    processes, segments of ``t_max`` steps, the actors' policy ``device``."""
+
+    num_actors: int = 16
+    num_workers: int = 1
+    t_max: int = 20
+    device: str = "cpu"
+
+
+@dataclass(frozen=True)
+class EvalConfig:
+    """``eval.*``: a testing score of ``steps`` agent steps every ``interval`` steps."""
+
+    interval: int = 1_000_000
+    steps: int = 125_000
+    at_start: bool = True
+    num_envs: int = 1
+    background: bool = True
+
+
+@dataclass(frozen=True)
+class LoggerConfig:
+    """``logger.*``: a TorchRL logger (``backend`` csv or tensorboard; ``None``: none)."""
+
+    backend: str | None = "csv"
+    dir: str | None = None  # None: <run_dir>/logs
+    log_interval: int = 10_000
+
+
+@dataclass(frozen=True)
+class OptimConfig:
+    """``optim.*``: the shared RMSProp (``kind`` tf or torch) and its clipping."""
+
+    kind: str = "tf"
+    lr: float = 7.0e-4
+    alpha: float = 0.99
+    eps: float = 1.0e-5
+    momentum: float = 0.0
+    max_grad_norm: float | None = 0.5
+    anneal_lr: bool = True
+    compile_step: bool = True
+
+
+@dataclass(frozen=True)
+class LossConfig:
+    """The A3C loss's coefficients (``loss.*``; gamma belongs to the return space)."""
+
+    entropy_coeff: float = 0.01
+    critic_coeff: float = 0.5
+
+
+@dataclass(frozen=True)
+class SILConfig:
+    """``algo.sil.*``: the self-imitation learner and its replay memory D."""
+
+    enabled: bool = False
+    capacity: int = 1_000_000
+    batch_size: int = 512
+    minibatches: int = 4
+    min_size: int = 2048
+    value_coeff: float = 0.5
+    min_count: int = 1
+    advantage_clip: float | None = None
+    max_nlogp: float | None = None
+    entropy_coeff: float = 0.0
+    prioritized: bool = False
+    alpha: float = 0.6
+    beta: float = 0.4
+    mode: str = "async"
+    rounds_per_update: float = 0.05
+    max_sample_ratio: float | None = None
+    load_demos: bool = False
+
+
+@dataclass(frozen=True)
+class TrainerConfig:
+    """What :class:`~torchrl_saev.training.trainer.Trainer` reads.
+
+    ``config`` is the run's whole configuration as plain data: it is written to
+    ``config.yaml`` and into every checkpoint, and a resume compares it.
+    """
+
+    run_dir: str
+    total_steps: int = 50_000_000
+    seed: int = 0
+    device: str = "cpu"
+    name: str = "train"
+    collector: CollectorConfig = field(default_factory=CollectorConfig)
+    eval: EvalConfig = field(default_factory=EvalConfig)
+    logger: LoggerConfig = field(default_factory=LoggerConfig)
+    optim: OptimConfig = field(default_factory=OptimConfig)
+    keep_memory: bool = True
+    config: dict[str, Any] = field(default_factory=dict)
