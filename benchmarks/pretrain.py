@@ -5,7 +5,7 @@ JSON object.
     python benchmarks/pretrain.py --updates 2000 --games 3 --threads 2
     python benchmarks/pretrain.py --sections terms --game Pong --threads 1
 
-- ``updates_per_s``: :func:`torchrl_saev.pretrain.update_step` on minibatches drawn from
+- ``updates_per_s``: :func:`torchrl_saev.pretraining.update_step` on minibatches drawn from
   the precomputed demonstration stacks (sampling, TensorDict plumbing, SAEVLoss, Adam).
 - ``floor_updates_per_s``: the same network and loss terms in a tight loop on one fixed
   uint8 batch (forward, backward, Adam), i.e. the compute alone.
@@ -37,12 +37,13 @@ import torch
 from hydra import compose, initialize_config_dir
 from torchrl.envs.utils import ExplorationType, set_exploration_type
 
-from torchrl_saev import pretrain as pt
+from torchrl_saev import pretraining as pt
 from torchrl_saev.checkpoint import load_checkpoint
 from torchrl_saev.data import AtariHumanDemos
 from torchrl_saev.envs import make_atari_env
 from torchrl_saev.models import make_a3c_modules
 from torchrl_saev.objectives.saev import SAEVLoss
+from torchrl_saev.pretrain import pretrain_job
 
 CONF = str(Path(__file__).resolve().parent.parent / "conf")
 VARIANTS = ("sl", "sl_v", "sl_v_ae", "ae")
@@ -68,7 +69,7 @@ def config(variant: str, run_dir: str, updates: int, demo_root: str, game: str, 
         *extra,
     ]
     with initialize_config_dir(config_dir=CONF, version_base=None):
-        return compose(config_name="config", overrides=overrides)
+        return pretrain_job(compose(config_name="config", overrides=overrides))
 
 
 def rate(step, seconds: float, warmup: int = 3) -> float:
@@ -85,8 +86,8 @@ def floor_rate(cfg, num_actions: int, seconds: float) -> float:
     """Forward + backward + Adam of the variant's terms on a fixed batch, no sampling."""
     trainer = pt.build_pretrainer(cfg, num_actions)
     network, decoder = trainer.modules.network, trainer.decoder
-    p = cfg.pretrain
-    size = int(cfg.env.input_size)
+    p = cfg.settings
+    size = cfg.input_size
     pixels = torch.randint(0, 256, (32, 4, size, size), dtype=torch.uint8)
     action = torch.randint(0, num_actions, (32,))
     target = torch.randn(32, 1)
@@ -115,10 +116,10 @@ def term_balance(cfg, data, window: int) -> dict:
     """``pretrain.updates`` updates of ``cfg``'s option; its weighted loss terms, raw and as
     fractions of their sum, averaged over the first and the last ``window`` updates."""
     # the same initial weights and minibatches whatever the reduction, as pt.pretrain seeds
-    torch.manual_seed(int(cfg.seed))
+    torch.manual_seed(cfg.seed)
     trainer = pt.build_pretrainer(cfg, data.num_actions)
-    sampler = pt.make_sampler(data.train, int(cfg.pretrain.batch_size))
-    updates = int(cfg.pretrain.updates)
+    sampler = pt.make_sampler(data.train, cfg.settings.batch_size)
+    updates = cfg.settings.updates
     keys = [f"loss_{term}" for term in TERMS]
     history = torch.zeros(updates, len(TERMS))
     accuracy = torch.zeros(updates)
@@ -202,7 +203,9 @@ def main() -> None:
         sampler = pt.make_sampler(data.train, 32)
         if "speed" in args.sections:
             result["stack_ms"] = {"precomputed_gather": 1000 / rate(sampler.sample, 2.0)}
-            demos = AtariHumanDemos(args.game, root=args.demo_root, episodes=pt.demo_episodes(cfg))
+            demos = AtariHumanDemos(
+                args.game, root=args.demo_root, episodes=list(cfg.demos.episodes)
+            )
             rows = len(demos.data)
             result["stack_ms"]["per_minibatch_frame_stacks"] = 1000 / rate(
                 lambda: demos.frame_stacks(torch.randint(0, rows, (32,)), input_size=88), 2.0

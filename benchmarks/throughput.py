@@ -41,8 +41,9 @@ from torchrl_saev.models import make_a3c_modules
 from torchrl_saev.objectives import TBA3CLoss
 from torchrl_saev.train import CONF_DIR, run
 from torchrl_saev.training.a3c_learner import A3CLearner
-from torchrl_saev.training.shared_parameters import SharedParameters
+from torchrl_saev.training.config import OptimConfig
 from torchrl_saev.training.optim import OPTIMIZERS, CompiledStep, make_optimizer
+from torchrl_saev.training.shared_parameters import SharedParameters
 
 T_MAX = 20
 NUM_ACTIONS = 6
@@ -144,10 +145,8 @@ def compare_optimizers(repeats: int, updates: int) -> dict:
     return result
 
 
-def _optim_cfg(kind: str, compile_step: bool = True):
-    with initialize_config_dir(config_dir=CONF_DIR, version_base=None):
-        overrides = [f"optim.kind={kind}", f"optim.compile_step={compile_step}"]
-        return compose("config", overrides=overrides).optim
+def _optim_cfg(kind: str, compile_step: bool = True) -> OptimConfig:
+    return OptimConfig(kind=kind, eps=1e-4, compile_step=compile_step)  # Pong's eps
 
 
 def full_loop(steps: int, workers: int, optim_kind: str) -> dict:

@@ -8,10 +8,11 @@ import pytest
 from hydra import compose, initialize_config_dir
 from omegaconf import DictConfig, OmegaConf
 
+from torchrl_saev.data import demo_episodes
 from torchrl_saev.envs.games import UnknownGameError, resolve_game
-from torchrl_saev.pretrain import demo_episodes, pretrain_key
-from torchrl_saev.train import CONF_DIR, resumed_config
-from torchrl_saev.training.run_dir import RunDir
+from torchrl_saev.pretrain import pretrain_job
+from torchrl_saev.run_dir import RunDir
+from torchrl_saev.train import CONF_DIR, resume_train_config
 
 PONG, MSPACMAN = [1, 2, 3, 4, 5, 6], [1, 2, 3, 4, 5, 6, 7, 8]
 
@@ -57,7 +58,8 @@ def test_the_stored_config_shows_the_values_used(tmp_path):
     assert stored.optim.eps == pytest.approx(1e-4) and list(stored.demos.episodes) == PONG
 
     # resuming reads the stored values, with the command line's on top
-    resumed = resumed_config(config(f"resume={run.path}"), ["total_steps=10", "optim.eps=2e-5"])
+    overrides = ["total_steps=10", "optim.eps=2e-5"]
+    resumed = resume_train_config(config(f"resume={run.path}"), overrides)
     assert resumed.optim.eps == pytest.approx(2e-5) and list(resumed.demos.episodes) == PONG
 
 
@@ -67,8 +69,12 @@ def test_the_pretraining_cache_key_is_unchanged(game):
     # to the paper's ids: the same key, so the caches stay valid
     new = config(f"game={game}", "pretrain=sl_v_ae")
     old = config(f"game={game}", "pretrain=sl_v_ae", "demos.episodes=null")
-    assert demo_episodes(new) == demo_episodes(old) == (PONG if game == "Pong" else MSPACMAN)
-    assert pretrain_key(new) == pretrain_key(old)
+    assert (
+        demo_episodes(new.game, new.demos.episodes)
+        == demo_episodes(old.game, old.demos.episodes)
+        == (PONG if game == "Pong" else MSPACMAN)
+    )
+    assert pretrain_job(new).key() == pretrain_job(old).key()
 
 
 def test_an_unknown_game_fails_with_resolve_games_error():

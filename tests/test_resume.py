@@ -13,9 +13,9 @@ from omegaconf import DictConfig
 from test_train_smoke import train
 
 from torchrl_saev.checkpoint import load_checkpoint
-from torchrl_saev.train import CONF_DIR, resumed_config
+from torchrl_saev.run_dir import RunDir
+from torchrl_saev.train import CONF_DIR, resume_train_config, trainer_config
 from torchrl_saev.training import background_testing as bt
-from torchrl_saev.training.run_dir import RunDir
 from torchrl_saev.training.trainer import Trainer
 
 
@@ -51,7 +51,7 @@ def test_resume_refuses_a_run_defining_change(tmp_path, override, key, old, new)
     run = stored_run(tmp_path / "run")
     before = run.config.read_bytes()
     with pytest.raises(ValueError) as err:
-        resumed_config(config(f"resume={run.path}"), [override])
+        resume_train_config(config(f"resume={run.path}"), [override])
     assert f"{key}: stored {old}, this run {new}" in str(err.value)
     assert run.config.read_bytes() == before
     assert not (run.path / "resume_history.yaml").exists()
@@ -61,10 +61,10 @@ def test_resume_records_the_allowed_changes(tmp_path):
     run = stored_run(tmp_path / "run", "algo=a3ctb_sil")
     overrides = ["total_steps=10", "eval.steps=50", "collector.num_workers=3", "game=pong"]
     overrides += ["algo=a3ctb_sil", "algo.sil.mode=interleaved"]
-    resumed = resumed_config(config(f"resume={run.path}"), overrides)
+    resumed = resume_train_config(config(f"resume={run.path}"), overrides)
     assert resumed.total_steps == 10 and resumed.collector.num_workers == 3
     # another spelling of the same game is no change
-    resumed_config(config(f"resume={run.path}"), ["total_steps=20"])
+    resume_train_config(config(f"resume={run.path}"), ["total_steps=20"])
     history = yaml.safe_load((run.path / "resume_history.yaml").read_text())
     assert [h["changed"] for h in history] == [
         {
@@ -80,19 +80,19 @@ def test_resume_records_the_allowed_changes(tmp_path):
 def test_a_copied_run_logs_into_its_own_directory(tmp_path):
     original = stored_run(tmp_path / "run")
     shutil.copytree(original.path, tmp_path / "copy")
-    resumed = resumed_config(config(f"resume={tmp_path / 'copy'}"), [])
+    resumed = resume_train_config(config(f"resume={tmp_path / 'copy'}"), [])
     assert resumed.logger.dir == str(tmp_path / "copy" / "logs")
     # a logger.dir outside the run directory stays where it was
     elsewhere = stored_run(tmp_path / "other", f"logger.dir={tmp_path / 'shared_logs'}")
     shutil.copytree(elsewhere.path, tmp_path / "other_copy")
-    resumed = resumed_config(config(f"resume={tmp_path / 'other_copy'}"), [])
+    resumed = resume_train_config(config(f"resume={tmp_path / 'other_copy'}"), [])
     assert resumed.logger.dir == str(tmp_path / "shared_logs")
 
 
 def cartpole_trainer(run_dir, *overrides: str) -> Trainer:
     with initialize_config_dir(config_dir=CONF_DIR, version_base=None):
         cfg = compose("config", overrides=[f"run_dir={run_dir}", "algo=a3c", *overrides])
-    return Trainer(cfg, cartpole_parts())
+    return Trainer(trainer_config(cfg), cartpole_parts())
 
 
 def test_resume_refuses_a_checkpoint_of_another_run(tmp_path):

@@ -16,9 +16,11 @@ from omegaconf import OmegaConf
 import torchrl_saev
 from torchrl_saev.checkpoint import load_checkpoint, save_checkpoint
 from torchrl_saev.optim import RMSpropTF, rmsprop_tf
-from torchrl_saev.train import CONF_DIR
+from torchrl_saev.train import CONF_DIR, trainer_config
+from torchrl_saev.training.config import OptimConfig
 from torchrl_saev.training.shared_parameters import SharedParameters
 from torchrl_saev.training.trainer import Trainer
+from torchrl_saev.typed_config import from_mapping
 
 SHAPES = [(3, 4), (5,)]
 LR = 7e-4
@@ -192,13 +194,14 @@ def optim_cfg(**overrides):
         "max_grad_norm": 0.5,
         "compile_step": False,
     }
-    return OmegaConf.create({**cfg, **overrides})
+    return OptimConfig(**{**cfg, **overrides})
 
 
 def test_config_picks_the_optimizer():
     model = torch.nn.Linear(3, 2)
     with initialize_config_dir(config_dir=CONF_DIR, version_base=None):
-        default = compose("config").optim
+        default = OmegaConf.to_container(compose("config").optim, resolve=True)
+    default = from_mapping(OptimConfig, default)
     assert default.kind == "tf"
     net = SharedParameters.from_config(model.parameters(), default)
     assert type(net.optimizer) is RMSpropTF and net.optimizer_kind == "tf"
@@ -219,7 +222,7 @@ def cartpole_trainer(run_dir, kind: str) -> Trainer:
             "config",
             overrides=[f"run_dir={run_dir}", "algo=a3c", f"optim.kind={kind}"],
         )
-    return Trainer(cfg, cartpole_parts())
+    return Trainer(trainer_config(cfg), cartpole_parts())
 
 
 def test_resume_refuses_the_other_kind(tmp_path):

@@ -13,9 +13,10 @@ import torch
 from hydra import compose, initialize_config_dir
 from omegaconf import DictConfig
 
-from torchrl_saev.pretrain import check_config
+from torchrl_saev.pretrain import pretrain_job
 from torchrl_saev.settings import SettingsError, check_pretrain_settings, check_settings
 from torchrl_saev.train import CONF_DIR
+from torchrl_saev.training.config import EvalConfig, TrainerConfig
 from torchrl_saev.training.trainer import Trainer
 
 REPO = Path(__file__).resolve().parents[1]
@@ -130,7 +131,7 @@ def test_every_problem_is_listed_at_once_one_per_line(tmp_path):
 def test_a_trainer_built_without_the_entry_point_refuses_a_zero_interval(tmp_path):
     # library users who build a Trainer themselves: the loop would never leave step 0
     with pytest.raises(SettingsError, match="eval.interval=0"):
-        Trainer(config(tmp_path, "eval.interval=0"), parts=None)
+        Trainer(TrainerConfig(str(tmp_path), eval=EvalConfig(interval=0)), parts=None)
 
 
 def test_the_pretrain_entry_checks_its_own_keys(tmp_path):
@@ -144,9 +145,9 @@ def test_the_pretrain_entry_checks_its_own_keys(tmp_path):
     ]
     with pytest.raises(SettingsError, match="pretrain=none: choose a pre-training"):
         check_pretrain_settings(config(tmp_path))
-    # pretrain(cfg) called directly checks the pretrain keys too
-    with pytest.raises(SettingsError, match="pretrain.batch_size=0"):
-        check_config(config(tmp_path, "pretrain=ae", "pretrain.batch_size=0"))
+    # a pre-training job built without the entry point checks the pretrain keys too
+    with pytest.raises(ValueError, match="pretrain.batch_size=0"):
+        pretrain_job(config(tmp_path, "pretrain=ae", "pretrain.batch_size=0"))
 
 
 def _train(tmp_path, *overrides: str) -> subprocess.CompletedProcess:

@@ -53,7 +53,8 @@ class SquareLoss(torch.nn.Module):
 def busy_sil() -> SILLearner:
     model = torch.nn.Linear(3, 1)
     local = copy.deepcopy(model)
-    network = SharedParameters(model.parameters(), torch.optim.SGD(model.parameters(), lr=1e-3), None)
+    optimizer = torch.optim.SGD(model.parameters(), lr=1e-3)
+    network = SharedParameters(model.parameters(), optimizer, None)
     return SILLearner(
         SlowMemory(),
         SquareLoss(local),

@@ -19,7 +19,7 @@ from cartpole import cartpole_parts
 from hydra import compose, initialize_config_dir
 from torch import nn
 
-from torchrl_saev.train import CONF_DIR
+from torchrl_saev.train import CONF_DIR, trainer_config
 from torchrl_saev.training import testing_score as ts
 from torchrl_saev.training.background_testing import BackgroundTesting, InlineTesting
 from torchrl_saev.training.background_testing import TestingFailed as Failed
@@ -148,7 +148,7 @@ def cartpole_trainer(run_dir, *overrides):
             overrides=[f"run_dir={run_dir}", "algo=a3c", "eval.steps=50", "eval.background=false"]
             + list(overrides),
         )
-    return Trainer(cfg, cartpole_parts())
+    return Trainer(trainer_config(cfg), cartpole_parts())
 
 
 def score_rows(run_dir) -> list[int]:

@@ -6,18 +6,18 @@ import copy
 
 import pytest
 import torch
-from omegaconf import OmegaConf
 from tensordict import TensorDict
 from torchrl.envs import GymEnv, SerialEnv, TransformedEnv
 
 from torchrl_saev.checkpoint import remove_stale_temps
+from torchrl_saev.envs.reward_shift import RewardShift
+from torchrl_saev.run_dir import RunDir
 from torchrl_saev.training.actor_index import ActorIndex
 from torchrl_saev.training.collector import actors_per_worker
+from torchrl_saev.training.config import OptimConfig
 from torchrl_saev.training.episodes import EpisodeQueue
-from torchrl_saev.training.shared_parameters import SharedParameters
 from torchrl_saev.training.optim import annealed_lr, set_lr
-from torchrl_saev.envs.reward_shift import RewardShift
-from torchrl_saev.training.run_dir import RunDir
+from torchrl_saev.training.shared_parameters import SharedParameters
 
 
 def segment(actor: int, start: int, done_at: list[int], t_max: int = 5) -> TensorDict:
@@ -91,7 +91,7 @@ def test_lr_anneals_linearly_to_zero():
     assert annealed_lr(7e-4, 50, 100, anneal=False) == pytest.approx(7e-4)
 
 
-def test_global_network_applies_a_clipped_rmsprop_step():
+def test_shared_parameters_apply_a_clipped_rmsprop_step():
     torch.manual_seed(0)
     model = torch.nn.Linear(3, 2)
     reference = copy.deepcopy(model)
@@ -137,17 +137,7 @@ def test_compiled_rmsprop_step_matches_eager_while_the_lr_anneals():
     torch.manual_seed(0)
     model = torch.nn.Linear(6, 3)
     reference = copy.deepcopy(model)
-    cfg = OmegaConf.create(
-        {
-            "kind": "torch",
-            "lr": 7e-4,
-            "alpha": 0.99,
-            "eps": 1e-5,
-            "momentum": 0.0,
-            "max_grad_norm": 0.5,
-            "compile_step": True,
-        }
-    )
+    cfg = OptimConfig(kind="torch", lr=7e-4, alpha=0.99, eps=1e-5, max_grad_norm=0.5)
     net = SharedParameters.from_config(model.parameters(), cfg)
     assert isinstance(net.optimizer.param_groups[0]["lr"], torch.Tensor)
     ref_opt = torch.optim.RMSprop(reference.parameters(), lr=7e-4, alpha=0.99, eps=1e-5)
