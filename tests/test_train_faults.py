@@ -16,7 +16,7 @@ from test_train_sil import SIL_SMOKE
 from test_train_smoke import scores, train
 
 from torchrl_saev.checkpoint import load_checkpoint
-from torchrl_saev.replay.memory import SILMemory
+from torchrl_saev.replay.sil_memory import SILMemory
 
 INTERVAL, TARGET = 400, 2000
 # every atomic write waits this long before its rename (torchrl_saev/checkpoint.py):

@@ -21,7 +21,7 @@ RESOLVER = "saev.per_game"
 def game_settings() -> dict[str, dict[str, Any]]:
     """Canonical game name -> {dotted config key: the paper's value for that game}."""
     # built on first use: the demonstration ids live with the data code, which imports torchrl
-    from torchrl_saev.data.demos import PAPER_EPISODES
+    from torchrl_saev.data.human_demos import PAPER_EPISODES
 
     return {
         "Pong": {

@@ -18,8 +18,8 @@ import hydra
 from omegaconf import DictConfig
 
 from torchrl_saev.recording.keys import KeySource
-from torchrl_saev.recording.memory import RecordedEpisode
 from torchrl_saev.recording.session import RecordingSession
+from torchrl_saev.recording.states import RecordedEpisode
 from torchrl_saev.recording.writer import MIN_STATES, DemoWriter, WrittenEpisode
 
 logger = logging.getLogger("torchrl_saev.record")

@@ -19,7 +19,7 @@ import pygame
 from torchrl_saev.envs.games import gym_id, resolve_game
 from torchrl_saev.recording.keymap import Keymap
 from torchrl_saev.recording.keys import KeyboardKeys, KeySource
-from torchrl_saev.recording.memory import EpisodeMemory, RecordedEpisode
+from torchrl_saev.recording.states import EpisodeMemory, RecordedEpisode
 
 PAUSE_KEYS = frozenset({pygame.K_p})
 QUIT_KEYS = frozenset({pygame.K_ESCAPE, pygame.K_q})

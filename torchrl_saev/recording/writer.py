@@ -38,7 +38,7 @@ import numpy as np
 from torchrl_saev.checkpoint import atomic_write
 from torchrl_saev.data.layout import game_folder
 from torchrl_saev.envs.games import gym_id, resolve_game
-from torchrl_saev.recording.memory import FRAMES_PER_STATE, RecordedEpisode
+from torchrl_saev.recording.states import FRAMES_PER_STATE, RecordedEpisode
 
 # The public demo.db's schema, verbatim (sqlite_master keeps the text as written).
 DEMO_TABLE_SQL = """CREATE TABLE demo_samples
