@@ -22,6 +22,8 @@ import torch
 from tensordict import NestedKey, TensorDictBase
 from torchrl.data import LazyTensorStorage
 
+from torchrl_saev.replay.torchrl_internals import last_write_index
+
 #: key of the single stored frame, ``uint8 [H, W]``.
 FRAME_KEY = "frame"
 #: key of ``min(steps since the episode start, frame_stack - 1)``, ``uint8``.
@@ -88,16 +90,28 @@ class FrameStackStorage(LazyTensorStorage):
         self.frame_stack = frame_stack
         self.pixels_key = pixels_key
 
+    def stored(self) -> TensorDictBase:
+        """The rows written so far as stored (``"frame"``, ``"stack_offset"``, ...), as views."""
+        # TorchRL's own get() (which this class overrides) reads the stored rows
+        return super().get(slice(None))
+
+    def newest_index(self) -> int | None:
+        """Storage index of the newest transition, ``None`` before the first write."""
+        return last_write_index(self)
+
     def oldest_index(self) -> int:
         """Storage index of the oldest surviving transition."""
-        if not self._is_full:
+        if len(self) < self.max_size:
             return 0
         # set() records the last written slot; the ring's oldest slot follows it
-        return (self._last_cursor_index + 1) % self.max_size
+        return (self.newest_index() + 1) % self.max_size
 
     def stack_index(self, index: torch.Tensor) -> torch.Tensor:
         """Storage indices ``[*index.shape, frame_stack]`` of the frames of each stack."""
-        offset = self._storage.get(STACK_OFFSET_KEY)[index].long()
+        return self._stack_index(self.stored(), index)
+
+    def _stack_index(self, stored: TensorDictBase, index: torch.Tensor) -> torch.Tensor:
+        offset = stored.get(STACK_OFFSET_KEY)[index].long()
         # predecessors still in the ring: evicted slots are never read
         surviving = (index - self.oldest_index()) % self.max_size
         offset = torch.minimum(offset, surviving)
@@ -119,9 +133,10 @@ class FrameStackStorage(LazyTensorStorage):
         if not self.initialized:
             raise RuntimeError("FrameStackStorage.get: nothing has been written yet")
         index = self._as_index_tensor(index)
-        data = self._storage.exclude(FRAME_KEY, STACK_OFFSET_KEY)[index]
-        frames = self._storage.get(FRAME_KEY)
-        source = self.stack_index(index)
+        stored = self.stored()
+        data = stored.exclude(FRAME_KEY, STACK_OFFSET_KEY)[index]
+        frames = stored.get(FRAME_KEY)
+        source = self._stack_index(stored, index)
         # index_select on flat rows is ~3x faster than advanced indexing of uint8 frames
         stacks = frames.flatten(1).index_select(0, source.reshape(-1))
         data.set(self.pixels_key, stacks.view(*source.shape, *frames.shape[1:]))

@@ -34,6 +34,11 @@ from torchrl_saev.replay.frame_storage import (
     FrameStackStorage,
     stack_offsets,
 )
+from torchrl_saev.replay.torchrl_internals import (
+    read_priorities,
+    set_last_write_index,
+    write_priorities,
+)
 
 _STATE_VERSION = 1
 
@@ -182,7 +187,7 @@ class SILMemory:
         """``(H, W)`` of the stored frames, ``None`` before the first episode."""
         if not self.storage.initialized:
             return None
-        return tuple(self.storage._storage.get(FRAME_KEY).shape[1:])
+        return tuple(self.storage.stored().get(FRAME_KEY).shape[1:])
 
     @property
     def demo_fraction(self) -> float:
@@ -191,7 +196,7 @@ class SILMemory:
             n = len(self.storage)
             if n == 0:
                 return 0.0
-            is_demo = self.storage._storage.get(self.is_demo_key)[:n]
+            is_demo = self.storage.stored().get(self.is_demo_key)
             return is_demo.float().mean().item()
 
     def _episode_get(self, episode: TensorDictBase, key: NestedKey) -> torch.Tensor:
@@ -388,23 +393,23 @@ class SILMemory:
             "frame_stack": self.frame_stack,
             "prioritized": self.prioritized,
             "length": n,
-            "last_cursor": -1 if n == 0 else self.storage._last_cursor_index,
+            "last_cursor": -1 if n == 0 else self.storage.newest_index(),
             "writer": self._buffer.writer.state_dict(),
         }
         if n:
-            stored = self.storage._storage
-            stored = stored if n == self.capacity else stored[:n].clone()
+            # a full memory's rows are views of the storage, the others are copied
+            stored = self.storage.stored()
+            stored = stored if n == self.capacity else stored.clone()
             state["storage"] = stored.to_dict()
         if self.prioritized:
             state["priority"] = self._priority_state(n)
         return state
 
     def _priority_state(self, n: int) -> dict[str, Any]:
-        sampler = self._buffer.sampler
-        max_priority, max_index = sampler._max_priority
+        tree, (max_priority, max_index) = read_priorities(self._buffer.sampler, n)
         return {
             # the trees hold (p + eps) ** alpha, restored as is
-            "tree": torch.as_tensor(sampler._sum_tree[torch.arange(n)]),
+            "tree": tree,
             "max_priority": None if max_priority is None else float(max_priority),
             "max_index": None if max_index is None else int(max_index),
         }
@@ -425,23 +430,20 @@ class SILMemory:
             if n:
                 data = TensorDict(state["storage"], batch_size=[n])
                 self._buffer.extend(data, update_priority=False)
-                self.storage._set_last_cursor(state["last_cursor"])
+                set_last_write_index(self.storage, state["last_cursor"])
             self._buffer.writer.load_state_dict(state["writer"])
             if self.prioritized and n:
-                self._load_priority_state(state["priority"], n)
+                self._load_priority_state(state["priority"])
 
-    def _load_priority_state(self, priority: dict[str, Any], n: int) -> None:
-        sampler = self._buffer.sampler
-        index = torch.arange(n)
-        sampler._sum_tree[index] = priority["tree"]
-        sampler._min_tree[index] = priority["tree"]
+    def _load_priority_state(self, priority: dict[str, Any]) -> None:
         if priority["max_priority"] is None:
-            sampler._max_priority = None
+            max_priority = None
         else:
-            sampler._max_priority = (
+            max_priority = (
                 torch.tensor(priority["max_priority"]),
                 torch.tensor(priority["max_index"]),
             )
+        write_priorities(self._buffer.sampler, priority["tree"], max_priority)
 
     def save(self, path: str | os.PathLike) -> Path:
         """Atomically writes the memory to ``path`` (a temp file renamed over it).
