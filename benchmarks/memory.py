@@ -53,7 +53,7 @@ def synthetic_episodes(count: int, length: int, size: int, seed: int) -> list[Te
 
 
 def storage_bytes(memory: SILMemory) -> int:
-    stored = memory.storage._storage
+    stored = memory.storage.stored()  # the memory is full: every slot
     return sum(t.nbytes for t in stored.values(include_nested=True, leaves_only=True))
 
 
