@@ -31,6 +31,7 @@ from torchrl_saev.demos import main as demos_main
 from torchrl_saev.envs.frames import resize_to_input
 from torchrl_saev.envs.games import minimal_action_set
 from torchrl_saev.functional import paper_value_transform
+from torchrl_saev.return_space import ReturnSpace
 
 torch.set_num_threads(1)
 
@@ -204,13 +205,13 @@ def test_frame_stacks_never_cross_a_terminal(mspacman_demos):
 
 def test_returns(mspacman_demos):
     demos = mspacman_demos
-    undiscounted = demos.returns(gamma=1.0)
+    undiscounted = demos.returns(ReturnSpace(gamma=1.0, transformed=False))
     assert undiscounted.shape == (14_504, 1) and undiscounted.dtype == torch.float32
     # the first decision of each life gets the life's points; the three lives of id 1 sum to 5640
     firsts = [3, 101, 702]
     assert sum(undiscounted[i, 0].item() for i in firsts) == 5640.0
     assert torch.all(undiscounted[~demos.data["mask"]] == 0)
-    g = demos.returns(gamma=0.99)
+    g = demos.returns(ReturnSpace(gamma=0.99, transformed=False))
     reward = demos.data["reward"][:, 0]
     # last step of id 1's first life, then one backward step, by hand
     assert g[96, 0] == reward[96]
@@ -222,7 +223,7 @@ def test_returns(mspacman_demos):
         expected[t - 3] = running
     assert torch.allclose(g[3:97, 0], expected, rtol=1e-5)
     h = paper_value_transform()
-    gh = demos.returns(gamma=0.99, value_transform=h)
+    gh = demos.returns(ReturnSpace(gamma=0.99, transformed=True))
     assert torch.allclose(gh[96, 0], h(reward[96]))
     assert torch.allclose(gh[50, 0], h(reward[50] + 0.99 * h.inverse(gh[51, 0])))
 

@@ -22,7 +22,7 @@ from torchrl_saev.pretrain import pretrain_job
 from torchrl_saev.pretraining import cache as pt_cache
 from torchrl_saev.pretraining import loop as pt_loop
 from torchrl_saev.pretraining.cache import cache_path, run_pretraining
-from torchrl_saev.pretraining.data import build_data, demo_returns, make_sampler
+from torchrl_saev.pretraining.data import build_data, make_sampler
 from torchrl_saev.pretraining.loop import (
     build_pretrainer,
     evaluate,
@@ -226,8 +226,8 @@ def test_returns_are_in_the_learners_space(tmp_path):
     demos = AtariHumanDemos("MsPacman", root=DEMO_ROOT, episodes=[EPISODE])
     rows = demos.data
     h = paper_value_transform()
-    tb = demo_returns(demos, config(tmp_path, "pretrain=sl_v", "algo=a3ctb").return_space)
-    clipped = demo_returns(demos, config(tmp_path, "pretrain=sl_v", "algo=a3c").return_space)
+    tb = demos.returns(config(tmp_path, "pretrain=sl_v", "algo=a3ctb").return_space)
+    clipped = demos.returns(config(tmp_path, "pretrain=sl_v", "algo=a3c").return_space)
     # consecutive decision rows inside one life: the backup of each space
     t = ((rows["mask"][:-1] & rows["mask"][1:]) & ~rows["terminated"][:-1, 0]).nonzero()[:, 0]
     reward = rows["reward"][t]

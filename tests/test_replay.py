@@ -12,6 +12,7 @@ from torchrl_saev.envs.frames import resize_to_input
 from torchrl_saev.functional import paper_value_transform
 from torchrl_saev.replay import SILMemory, stack_offsets
 from torchrl_saev.replay.frame_storage import FRAME_KEY
+from torchrl_saev.return_space import ReturnSpace
 
 torch.set_num_threads(1)
 
@@ -367,7 +368,7 @@ def test_human_demonstrations_match_the_loaders_stacks_and_returns(demo_root, tm
     assert memory.add_demonstrations(demos.data, input_size=88) == len(decisions) < len(demos)
     stored = memory.storage.get(torch.arange(len(decisions)))
     assert torch.equal(stored["pixels"], demos.frame_stacks(decisions, input_size=88))
-    expected = demos.returns(gamma=0.99, value_transform=transform)[decisions]
+    expected = demos.returns(ReturnSpace(gamma=0.99))[decisions]
     assert torch.allclose(stored["return"], expected, atol=1e-5)
     assert torch.equal(stored["action"], demos.data["action"][decisions])
     assert memory.demo_fraction == 1.0

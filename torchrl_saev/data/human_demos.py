@@ -10,7 +10,6 @@ from pathlib import Path
 import numpy as np
 import torch
 from tensordict import MemoryMappedTensor, TensorDict
-from torchrl.modules import ValueTransform
 
 from torchrl_saev.data.cache import (
     DemoEpisode,
@@ -34,7 +33,7 @@ from torchrl_saev.data.layout import (
 from torchrl_saev.data.unpickler import UnsafePickleError
 from torchrl_saev.envs.frames import DEMO_SIZE, resize_to_input
 from torchrl_saev.envs.games import resolve_game
-from torchrl_saev.functional import transformed_episode_return
+from torchrl_saev.return_space import ReturnSpace
 
 #: The demonstration ids of the paper's Table 1.
 PAPER_EPISODES: dict[str, range] = {"MsPacman": range(1, 9), "Pong": range(1, 7)}
@@ -111,7 +110,7 @@ class AtariHumanDemos:
         rows = torch.nonzero(demos.data["mask"]).flatten()[:32]
         demos.frame_stacks(rows).shape         # torch.Size([32, 4, 88, 88])
         demos.data["action"][rows]             # the human's actions in those states
-        demos.returns(0.99, paper_value_transform())[rows]   # their transformed returns
+        demos.returns(ReturnSpace(gamma=0.99))[rows]   # their h-transformed returns
     """
 
     def __init__(
@@ -205,23 +204,21 @@ class AtariHumanDemos:
             np.ascontiguousarray(frames).reshape(len(rows), frame_stack, input_size, input_size)
         )
 
-    def returns(
-        self, gamma: float = 0.99, value_transform: ValueTransform | None = None
-    ) -> torch.Tensor:
-        r"""Monte-Carlo return of every row, float32 ``[N, 1]``.
+    def returns(self, space: ReturnSpace | None = None) -> torch.Tensor:
+        r"""Monte-Carlo return of every row in the learner's ``space``, float32 ``[N, 1]``.
 
         Per life segment, backwards from its last step ``T`` (the row whose
-        ``terminated`` is set): :math:`G_T = h(r_T)`,
-        :math:`G_t = h(r_t + \gamma h^{-1}(G_{t+1}))` with ``h = value_transform``
-        (plain discounted sums for None), by
-        :func:`~torchrl_saev.functional.transformed_episode_return`. Rows outside
-        ``mask`` end their own one-row segment, so they get ``h(0) = 0`` and
-        never leak into a neighbour's return.
+        ``terminated`` is set), on the rewards as ``space`` sees them (clipped,
+        shifted): :math:`G_T = h(r_T)`, :math:`G_t = h(r_t + \gamma h^{-1}(G_{t+1}))`
+        with ``space``'s ``h`` (plain discounted sums when it is not transformed), by
+        :meth:`~torchrl_saev.return_space.ReturnSpace.episode_returns`. Rows outside
+        ``mask`` end their own one-row segment, so they get ``h(0) = 0`` and never
+        leak into a neighbour's return. The default ``space`` is raw rewards and plain
+        returns with gamma 0.99.
         """
+        space = ReturnSpace(transformed=False) if space is None else space
         ends = self.data["terminated"] | ~self.data["mask"].unsqueeze(-1)
-        return transformed_episode_return(
-            self.data["reward"], ends, gamma=gamma, value_transform=value_transform
-        )
+        return space.episode_returns(self.data["reward"], ends)
 
 
 def _incomplete(game: str, skipped: Skipped) -> str:

@@ -4,7 +4,7 @@ from __future__ import annotations
 
 from collections.abc import Sequence
 
-from torchrl_saev.data.demos import PAPER_EPISODES
+from torchrl_saev.data.human_demos import PAPER_EPISODES
 from torchrl_saev.envs.games import resolve_game
 
 

@@ -18,7 +18,7 @@ from torchrl_saev.pretraining.config import (
     PretrainSettings,
     settings_problems,
 )
-from torchrl_saev.pretraining.data import DemoData, build_data, demo_returns, make_sampler
+from torchrl_saev.pretraining.data import DemoData, build_data, make_sampler
 from torchrl_saev.pretraining.loop import (
     Pretrainer,
     build_pretrainer,
@@ -39,7 +39,6 @@ __all__ = [
     "cache_path",
     "checkpoint_problem",
     "default_cache_dir",
-    "demo_returns",
     "evaluate",
     "make_sampler",
     "pretrain",

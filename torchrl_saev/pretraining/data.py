@@ -12,7 +12,6 @@ from torchrl.data.replay_buffers import RandomSampler, TensorStorage
 from torchrl_saev.data import AtariHumanDemos
 from torchrl_saev.envs.games import minimal_action_set
 from torchrl_saev.pretraining.config import PretrainJob
-from torchrl_saev.return_space import ReturnSpace
 
 
 @dataclass
@@ -23,15 +22,6 @@ class DemoData:
     train: TensorDict
     holdout: TensorDict | None
     num_actions: int
-
-
-def demo_returns(demos: AtariHumanDemos, space: ReturnSpace) -> torch.Tensor:
-    """``G`` per row, ``[N, 1]``, in the learner's return space: segments end at a
-    terminal and at every non-decision row, so no return leaks across a life loss or
-    between games."""
-    rows = demos.data
-    ends = rows["terminated"] | ~rows["mask"].unsqueeze(-1)
-    return space.episode_returns(rows["reward"], ends)
 
 
 def load_demos(job: PretrainJob) -> AtariHumanDemos:
@@ -67,7 +57,7 @@ def build_data(job: PretrainJob) -> DemoData:
             f"demonstration actions span [{int(action.min())}, {int(action.max())}], "
             f"outside {game}'s {num_actions} minimal actions"
         )
-    returns = demo_returns(demos, job.return_space)
+    returns = demos.returns(job.return_space)
     held = torch.isin(rows["episode"], torch.tensor(holdout, dtype=rows["episode"].dtype))
     decision = rows["mask"]  # the recorder's reset fill and post-terminal frames are no states
 
