@@ -19,6 +19,7 @@ import yaml
 from omegaconf import DictConfig, OmegaConf
 
 from torchrl_saev.checkpoint import atomic_write
+from torchrl_saev.run_dir import RunDir
 
 log = logging.getLogger("torchrl_saev.train")
 
@@ -134,7 +135,7 @@ def record_resume(run_dir: str | os.PathLike, changes: dict[str, tuple]) -> None
     """Logs ``changes`` and appends them to ``<run_dir>/resume_history.yaml``."""
     for key, (old, new) in changes.items():
         log.info("resume: %s changed from %r to %r", key, old, new)
-    path = Path(run_dir) / "resume_history.yaml"
+    path = RunDir(run_dir).resume_history
     history = yaml.safe_load(path.read_text()) if path.exists() else None
     history = (history or []) + [
         {
