@@ -228,7 +228,7 @@ def main() -> None:
                 seconds = time.perf_counter() - start
                 modules = make_a3c_modules(state["num_actions"])
                 modules.network.load_state_dict(state["network"])
-                supervised = SAEVLoss(modules.actor, value=False, reconstruction=False)
+                supervised = SAEVLoss(modules.actor, value_coeff=None, reconstruction_coeff=None)
                 accuracy = pt.evaluate(
                     pt.Pretrainer(modules, None, supervised, None), data.train[:2048]
                 )["accuracy"]

@@ -17,10 +17,10 @@ from torchrl_saev.objectives.saev import SAEVLoss
 # input 8: conv1 -> 2, conv2/conv3 -> 1, so fc1 reads 64 features
 SIZE = 8
 VARIANTS = {
-    "sl": dict(supervised=True, value=False, reconstruction=False),
-    "sl_v": dict(supervised=True, value=True, reconstruction=False),
-    "sl_v_ae": dict(supervised=True, value=True, reconstruction=True),
-    "ae": dict(supervised=False, value=False, reconstruction=True),
+    "sl": dict(value_coeff=None, reconstruction_coeff=None),
+    "sl_v": dict(reconstruction_coeff=None),
+    "sl_v_ae": dict(),
+    "ae": dict(supervised_coeff=None, value_coeff=None),
 }
 TRUNK_WEIGHTS = [
     "trunk.conv1.weight",
@@ -68,7 +68,7 @@ def make_loss(modules, decoder, variant: str, **kwargs) -> SAEVLoss:
 def test_values_against_hand_computation(variant):
     modules, decoder = tiny()
     fixed_heads(modules, decoder)
-    out = make_loss(modules, decoder, variant, l2=0.0)(batch())
+    out = make_loss(modules, decoder, variant, l2_coeff=0.0)(batch())
     ln2 = math.log(2.0)
     # pi = (1/4, 1/4, 1/2): CE of actions (0, 2, 1) = (2 ln2, ln2, 2 ln2); G - V = (1, -0.5, 2)
     expected = {
@@ -98,14 +98,86 @@ def test_weights_scale_terms():
         modules,
         decoder,
         "sl_v_ae",
-        l2=0.0,
-        supervised_weight=2.0,
-        value_weight=0.005,
-        reconstruction_weight=0.1,
+        l2_coeff=0.0,
+        supervised_coeff=2.0,
+        value_coeff=0.005,
+        reconstruction_coeff=0.1,
     )(batch())
     assert out["loss_supervised"].item() == pytest.approx(2.0 * 2 * math.log(2.0), rel=1e-5)
     assert out["loss_value"].item() == pytest.approx(0.005 * 0.875, rel=1e-5)
     assert out["loss_reconstruction"].item() == pytest.approx(0.1 * 0.295 / 3, rel=1e-5)
+
+
+# per sample, with the fixed heads: CE (2 ln2, ln2, 2 ln2), G - V (1, -0.5, 2), reconstruction
+# 0.5 * squared error (0.125, 0.125, 0.045)
+LN2 = math.log(2.0)
+PER_SAMPLE = {
+    "loss_supervised": [2 * LN2 * 1, 0.0, 2 * LN2 * 2],
+    "loss_value": [0.5, 0.125, 2.0],
+    "loss_reconstruction": [0.125, 0.125, 0.045],
+}
+
+
+@pytest.mark.parametrize("reduction", ["mean", "sum", "none"])
+def test_reduction_over_the_batch(reduction):
+    modules, decoder = tiny()
+    fixed_heads(modules, decoder)
+    loss = make_loss(modules, decoder, "sl_v_ae", l2_coeff=1.0, reduction=reduction)
+    out = loss(batch())
+    reduce = {"mean": np.mean, "sum": np.sum, "none": np.asarray}[reduction]
+    for key, values in PER_SAMPLE.items():
+        expected = reduce(values)
+        assert out[key].shape == np.shape(expected), key
+        np.testing.assert_allclose(out[key].detach().numpy(), expected, rtol=1e-5, err_msg=key)
+    # the weights' L2 and the accuracy do not depend on the reduction over samples
+    mean = make_loss(modules, decoder, "sl_v_ae", l2_coeff=1.0)(batch())
+    assert out["loss_l2"] == mean["loss_l2"] and out["loss_l2"].shape == ()
+    assert out["accuracy"].item() == pytest.approx(1 / 3)
+
+
+@pytest.mark.parametrize(
+    "variant,in_keys,out_keys",
+    [
+        ("sl", ["pixels", "action"], ["loss_supervised", "accuracy", "loss_l2"]),
+        (
+            "sl_v",
+            ["pixels", "action", "return"],
+            ["loss_supervised", "accuracy", "loss_value", "loss_l2"],
+        ),
+        ("ae", ["pixels"], ["loss_reconstruction", "loss_l2"]),
+    ],
+)
+def test_a_none_coefficient_turns_its_term_off(variant, in_keys, out_keys):
+    modules, decoder = tiny()
+    loss = make_loss(modules, decoder, variant)
+    assert loss.in_keys == in_keys
+    assert loss.out_keys == out_keys
+    # the entries outside in_keys are not read: the loss runs without them
+    td = batch().select(*in_keys)
+    assert sorted(loss(td).keys()) == sorted(out_keys)
+    no_l2 = make_loss(modules, decoder, variant, l2_coeff=None)
+    assert "loss_l2" not in no_l2.out_keys and "loss_l2" not in no_l2(td).keys()
+
+
+def test_a_value_term_with_coefficient_zero_still_weights_the_supervised_term():
+    modules, decoder = tiny()
+    fixed_heads(modules, decoder)
+    off = make_loss(modules, decoder, "sl", l2_coeff=None)(batch())
+    zero = make_loss(modules, decoder, "sl_v", value_coeff=0.0, l2_coeff=None)(batch())
+    assert zero["loss_value"].item() == 0.0
+    assert off["loss_supervised"].item() == pytest.approx(np.mean([2 * LN2, LN2, 2 * LN2]))
+    assert zero["loss_supervised"].item() == pytest.approx(np.mean(PER_SAMPLE["loss_supervised"]))
+
+
+def test_coefficients_are_schedulable_buffers():
+    modules, decoder = tiny()
+    fixed_heads(modules, decoder)
+    loss = make_loss(modules, decoder, "sl_v", l2_coeff=0.0)
+    assert {"supervised_coeff", "value_coeff", "l2_coeff"} <= set(dict(loss.named_buffers()))
+    assert loss.reconstruction_coeff is None
+    loss.value_coeff = 0.5  # in place, as TorchRL's schedulable coefficients
+    assert isinstance(loss.value_coeff, torch.Tensor)
+    assert loss(batch())["loss_value"].item() == pytest.approx(0.5 * 0.875, rel=1e-5)
 
 
 def full_size_batch():
@@ -126,7 +198,7 @@ def test_reconstruction_against_numpy(reduction):
     squared = (recon - target) ** 2
     per_sample = squared.mean(axis=(1, 2, 3)) if reduction == "mean" else squared.sum((1, 2, 3))
     expected = (0.5 * per_sample).mean()
-    loss = make_loss(modules, decoder, "ae", l2=0.0, reconstruction_reduction=reduction)
+    loss = make_loss(modules, decoder, "ae", l2_coeff=0.0, reconstruction_reduction=reduction)
     assert loss(td)["loss_reconstruction"].item() == pytest.approx(expected, rel=1e-5)
 
 
@@ -161,7 +233,7 @@ def test_l2_is_half_sum_of_squares_of_trained_weights(variant, heads):
 
 def test_l2_modules_override():
     modules, decoder = tiny()
-    loss = make_loss(modules, decoder, "sl", l2=2.0, l2_modules=[modules.network.fc2])
+    loss = make_loss(modules, decoder, "sl", l2_coeff=2.0, l2_modules=[modules.network.fc2])
     expected = 2.0 * 0.5 * modules.network.fc2.weight.pow(2).sum().item()
     assert loss(batch())["loss_l2"].item() == pytest.approx(expected, rel=1e-5)
 
@@ -207,17 +279,17 @@ def test_return_without_trailing_dim_and_missing_return():
     fixed_heads(modules, decoder)
     td = batch()
     td["return"] = td["return"].squeeze(-1)
-    loss = make_loss(modules, decoder, "sl_v", l2=0.0)
+    loss = make_loss(modules, decoder, "sl_v", l2_coeff=0.0)
     assert loss(td)["loss_value"].item() == pytest.approx(0.875, rel=1e-5)
     del td["return"]
-    with pytest.raises(KeyError, match="'return'"):
+    with pytest.raises(KeyError, match="SAEVLoss: the value term needs .* under 'return'"):
         loss(td)
 
 
 def test_set_keys_and_in_keys():
     modules, decoder = tiny()
     fixed_heads(modules, decoder)
-    loss = make_loss(modules, decoder, "sl_v_ae", l2=0.0)
+    loss = make_loss(modules, decoder, "sl_v_ae", l2_coeff=0.0)
     loss.set_keys(action="human_action", returns="G")
     assert loss.in_keys == ["pixels", "human_action", "G"]
     td = batch().rename_key_("action", "human_action").rename_key_("return", "G")
@@ -228,19 +300,25 @@ def test_set_keys_and_in_keys():
 
 def test_bad_arguments():
     modules, decoder = tiny()
-    with pytest.raises(ValueError, match="at least one"):
+    with pytest.raises(ValueError, match="at least one term"):
         SAEVLoss(
             modules.actor,
             modules.critic,
             decoder,
-            supervised=False,
-            value=False,
-            reconstruction=False,
+            supervised_coeff=None,
+            value_coeff=None,
+            reconstruction_coeff=None,
         )
-    with pytest.raises(ValueError, match="decoder"):
+    with pytest.raises(ValueError, match=r"reconstruction term \(reconstruction_coeff not None"):
         SAEVLoss(modules.actor, modules.critic, None)
-    with pytest.raises(ValueError, match="critic_network"):
+    with pytest.raises(ValueError, match=r"value term \(value_coeff not None\) needs a critic"):
         SAEVLoss(modules.actor, None, decoder)
+    with pytest.raises(
+        ValueError, match=r"reduction='batch', expected one of \('mean', 'sum', 'none'\)"
+    ):
+        SAEVLoss(modules.actor, modules.critic, decoder, reduction="batch")
+    with pytest.raises(ValueError, match="value_coeff must be a float"):
+        SAEVLoss(modules.actor, modules.critic, decoder, value_coeff=True)
     with pytest.raises(
         ValueError, match=r"reconstruction_reduction='none', expected one of \('mean', 'sum'\)"
     ):

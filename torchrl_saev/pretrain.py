@@ -241,15 +241,12 @@ def build_pretrainer(cfg: DictConfig, num_actions: int) -> Pretrainer:
         modules.actor,
         modules.critic,
         decoder,
-        supervised=bool(p.supervised),
-        value=bool(p.value),
-        reconstruction=bool(p.reconstruction),
-        supervised_weight=float(p.supervised_weight),
-        value_weight=float(p.value_weight),
-        reconstruction_weight=float(p.reconstruction_weight),
+        supervised_coeff=float(p.supervised_weight) if p.supervised else None,
+        value_coeff=float(p.value_weight) if p.value else None,
+        reconstruction_coeff=float(p.reconstruction_weight) if p.reconstruction else None,
         # a config stored before this key existed (resume=...) was trained with the sum
         reconstruction_reduction=str(p.get("reconstruction_reduction", "sum")),
-        l2=float(p.l2),
+        l2_coeff=float(p.l2),
     )
     params = list(modules.network.parameters())
     if decoder is not None:

@@ -16,7 +16,7 @@ from tensordict.utils import NestedKey
 from torch import nn
 from torchrl.objectives import LossModule
 
-from torchrl_saev.objectives.tba3c import like_value
+from torchrl_saev.objectives.common import like_value
 
 #: ``reconstruction_reduction``: per sample, the mean or the sum of the squared errors
 REDUCTIONS = ("mean", "sum")
@@ -30,17 +30,20 @@ class SAEVLoss(LossModule):
     the decoder ``W_ae``):
 
     .. math::
-        L^{saev} = L^{saev}_s(W_s F x_i, y_i) + L^{saev}_{ae}(W_{ae} F x_i, x_i)
-                 + L^{saev}_v(W_v F x_i, x_i) + L_{2}
+        L^{saev} = c_s\, L^{saev}_s(W_s F x_i, y_i) + c_{ae}\, L^{saev}_{ae}(W_{ae} F x_i, x_i)
+                 + c_v\, L^{saev}_v(W_v F x_i, x_i) + L_{2}
 
-    with, over a minibatch of ``B`` demonstration states (action ``a``, return ``G``):
+    with the coefficients ``supervised_coeff`` :math:`c_s`, ``reconstruction_coeff``
+    :math:`c_{ae}` and ``value_coeff`` :math:`c_v` (the paper gives none: 1), and,
+    over a minibatch of ``B`` demonstration states (action ``a``, return ``G``):
 
-    - supervised, without the value head ([SL]):
+    - supervised, without the value term ([SL]):
       :math:`\frac{1}{B}\sum -\log \pi(a|s)`;
-    - supervised, with the value head ([SL+V], [SL+V+AE]): the SIL policy loss
+    - supervised, with the value term ([SL+V], [SL+V+AE]): the SIL policy loss
       :math:`\frac{1}{B}\sum -\log \pi(a|s)\,(G - V(s))_+` with the weight
       stopped. It is averaged over the whole batch (not over the samples with
-      ``G > V`` as SIL does), as the authors' pre-training code did;
+      ``G > V`` as SIL does), as the authors' pre-training code did. The weight
+      applies whenever the value term is on, even with ``value_coeff=0``;
     - value: :math:`\frac{1}{B}\sum \tfrac12 (G - V(s))^2`, with no :math:`(\cdot)_+`;
     - reconstruction: :math:`\frac{1}{B}\sum \frac{1}{2N} \lVert D(F x) - x/255 \rVert^2`,
       the squared error averaged over the ``N`` inputs of a sample (pixels and
@@ -50,50 +53,64 @@ class SAEVLoss(LossModule):
       ``N`` times larger;
     - L2: :math:`\lambda \cdot \tfrac12 \sum \lVert W \rVert^2` over the weights
       (not biases) of the trained layers, TensorFlow's ``tf.nn.l2_loss``
-      convention. By default these are conv1-3 and fc1 (every variant trains the
-      trunk), plus the policy head when the supervised term is on and the value
-      head when the value term is on; never the decoder. So [AE] puts no L2 on
-      fc2/fc3, which it does not train, and [SL] none on fc3.
+      convention, :math:`\lambda` = ``l2_coeff``. By default these are conv1-3 and
+      fc1 (every variant trains the trunk), plus the policy head when the
+      supervised term is on and the value head when the value term is on; never
+      the decoder. So [AE] puts no L2 on fc2/fc3, which it does not train, and
+      [SL] none on fc3.
+
+    A coefficient ``None`` turns its term off, as TorchRL's
+    ``A2CLoss(critic_coeff=None)``: the term's inputs are not read and its
+    ``loss_*`` entry is absent; [SL] is ``value_coeff=None,
+    reconstruction_coeff=None`` and [AE] ``supervised_coeff=None, value_coeff=None``.
 
     ``G`` is read precomputed from the ``"return"`` entry; it must be in the
     space the value head predicts (transformed by ``h`` when the A3C learner that
     will receive the network uses the transformed Bellman operator).
 
-    Every ``loss_*`` entry already carries its weight, so the quantity to
+    Every ``loss_*`` entry already carries its coefficient, so the quantity to
     minimise is their sum. ``accuracy`` (argmax of the logits against the human
-    action) is returned, detached, whenever the supervised term is on.
+    action, over the batch) is returned, detached, whenever the supervised term
+    is on.
 
     Args:
         actor_network: ``pixels -> hidden, logits`` with a distribution over the
             action, as ``make_a3c_modules(...).actor``. Run first: the critic and
             the decoder read its ``hidden`` features.
-        critic_network: ``hidden -> state_value``, as ``make_a3c_modules(...).critic``.
+        critic_network: ``hidden -> state_value``, as ``make_a3c_modules(...).critic``;
+            required when the value term is on.
         decoder: ``hidden -> reconstruction``, as
-            :func:`~torchrl_saev.models.decoder.make_decoder`; required when
-            ``reconstruction`` is on.
+            :func:`~torchrl_saev.models.decoder.make_decoder`; required when the
+            reconstruction term is on.
 
     Keyword Args:
-        supervised: add the (weighted) cross-entropy on the human action.
-        value: add the value loss; also weights the cross-entropy by ``(G - V)+``.
-        reconstruction: add the autoencoder loss.
-        supervised_weight, value_weight, reconstruction_weight: term weights. The
-            paper gives none (1.0); the authors' code used a value weight of 0.5
-            in [SL+V] and 0.005 in [SL+V+AE].
-        reconstruction_reduction: how a sample's squared reconstruction error is
-            reduced over its pixels and stacked frames: ``"mean"`` (the authors'
-            code) or ``"sum"`` (earlier versions of this library).
-        l2: L2 regularisation weight (Table 2: 1e-5).
+        supervised_coeff: :math:`c_s`, or ``None`` for no supervised term.
+        value_coeff: :math:`c_v`, or ``None`` for no value term (and no
+            :math:`(G - V)_+` weight on the supervised one). The authors' code used
+            0.5 in [SL+V] and 0.005 in [SL+V+AE].
+        reconstruction_coeff: :math:`c_{ae}`, or ``None`` for no autoencoder term.
+        l2_coeff: :math:`\lambda` (Table 2: 1e-5), or ``None`` for no ``loss_l2``.
         l2_modules: modules whose weights (parameters with two or more
             dimensions) are L2-regularised, instead of the default above.
+        reduction: how the per-sample terms are reduced over the batch, as in
+            TorchRL's losses: ``"mean"`` (the :math:`\frac1B\sum` above), ``"sum"``,
+            or ``"none"`` (``loss_supervised``, ``loss_value`` and
+            ``loss_reconstruction`` shaped ``[B]``). ``loss_l2`` is a property of
+            the weights, not of the samples, and is never reduced.
+        reconstruction_reduction: how a sample's squared reconstruction error is
+            reduced over its pixels and stacked frames (another axis than
+            ``reduction``'s): ``"mean"`` (the authors' code) or ``"sum"`` (earlier
+            versions of this library).
 
     Examples:
         >>> import torch
         >>> from tensordict import TensorDict
         >>> from torchrl_saev.models import make_a3c_modules
         >>> from torchrl_saev.models.decoder import make_decoder
-        >>> from torchrl_saev.objectives.saev import SAEVLoss
+        >>> from torchrl_saev.objectives import SAEVLoss
         >>> modules = make_a3c_modules(num_actions=9)
-        >>> loss = SAEVLoss(modules.actor, modules.critic, make_decoder(modules))
+        >>> loss = SAEVLoss(modules.actor, modules.critic, make_decoder(modules),
+        ...                 value_coeff=0.005)  # [SL+V+AE] as the authors ran it
         >>> batch = TensorDict({
         ...     "pixels": torch.randint(0, 256, (3, 4, 88, 88), dtype=torch.uint8),
         ...     "action": torch.tensor([0, 4, 8]),
@@ -103,6 +120,9 @@ class SAEVLoss(LossModule):
         >>> sorted(out.keys())
         ['accuracy', 'loss_l2', 'loss_reconstruction', 'loss_supervised', 'loss_value']
         >>> sum(v for k, v in out.items() if k.startswith("loss_")).backward()
+        >>> supervised_only = SAEVLoss(modules.actor, value_coeff=None, reconstruction_coeff=None)
+        >>> supervised_only.in_keys
+        ['pixels', 'action']
     """
 
     @dataclass
@@ -129,6 +149,10 @@ class SAEVLoss(LossModule):
 
     default_keys = _AcceptedKeys
     tensor_keys: _AcceptedKeys
+    _schedulable_buffers = frozenset(
+        {"supervised_coeff", "value_coeff", "reconstruction_coeff", "l2_coeff"}
+    )
+    _reductions = ("mean", "sum", "none")
 
     def __init__(
         self,
@@ -136,23 +160,32 @@ class SAEVLoss(LossModule):
         critic_network: TensorDictModule | None = None,
         decoder: TensorDictModule | None = None,
         *,
-        supervised: bool = True,
-        value: bool = True,
-        reconstruction: bool = True,
-        supervised_weight: float = 1.0,
-        value_weight: float = 1.0,
-        reconstruction_weight: float = 1.0,
-        reconstruction_reduction: str = "mean",
-        l2: float = 1e-5,
+        supervised_coeff: float | None = 1.0,
+        value_coeff: float | None = 1.0,
+        reconstruction_coeff: float | None = 1.0,
+        l2_coeff: float | None = 1e-5,
         l2_modules: Iterable[nn.Module] | None = None,
-    ):
-        if not (supervised or value or reconstruction):
-            raise ValueError("SAEVLoss needs at least one of supervised, value, reconstruction")
-        if value and critic_network is None:
-            raise ValueError("SAEVLoss(value=True) needs a critic_network (hidden -> state_value)")
-        if reconstruction and decoder is None:
+        reduction: str = "mean",
+        reconstruction_reduction: str = "mean",
+    ) -> None:
+        if supervised_coeff is None and value_coeff is None and reconstruction_coeff is None:
             raise ValueError(
-                "SAEVLoss(reconstruction=True) needs a decoder (hidden -> reconstruction)"
+                "SAEVLoss needs at least one term: supervised_coeff, value_coeff and "
+                "reconstruction_coeff are all None"
+            )
+        if value_coeff is not None and critic_network is None:
+            raise ValueError(
+                "SAEVLoss: the value term (value_coeff not None) needs a critic_network "
+                "(hidden -> state_value)"
+            )
+        if reconstruction_coeff is not None and decoder is None:
+            raise ValueError(
+                "SAEVLoss: the reconstruction term (reconstruction_coeff not None) needs a "
+                "decoder (hidden -> reconstruction)"
+            )
+        if reduction not in self._reductions:
+            raise ValueError(
+                f"SAEVLoss: reduction={reduction!r}, expected one of {self._reductions}"
             )
         if reconstruction_reduction not in REDUCTIONS:
             raise ValueError(
@@ -163,37 +196,37 @@ class SAEVLoss(LossModule):
         self.actor_network = actor_network
         self.critic_network = critic_network
         self.decoder = decoder
-        self.supervised = supervised
-        self.value = value
-        self.reconstruction = reconstruction
+        self.reduction = reduction
         self.reconstruction_reduction = reconstruction_reduction
-        self.register_buffer("supervised_weight", torch.tensor(float(supervised_weight)))
-        self.register_buffer("value_weight", torch.tensor(float(value_weight)))
-        self.register_buffer("reconstruction_weight", torch.tensor(float(reconstruction_weight)))
-        self.register_buffer("l2", torch.tensor(float(l2)))
+        self.register_coeff_buffer("supervised_coeff", supervised_coeff)
+        self.register_coeff_buffer("value_coeff", value_coeff)
+        self.register_coeff_buffer("reconstruction_coeff", reconstruction_coeff)
+        self.register_coeff_buffer("l2_coeff", l2_coeff)
         self._l2_modules = None if l2_modules is None else list(l2_modules)
 
     @property
     def in_keys(self) -> list[NestedKey]:
         keys = [*self.actor_network.in_keys]
-        if self.supervised:
+        if self.supervised_coeff is not None:
             keys.append(self.tensor_keys.action)
-        if self.value:
+        if self.value_coeff is not None:
             keys.append(self.tensor_keys.returns)
-        if self.reconstruction:
+        if self.reconstruction_coeff is not None:
             keys.append(self.tensor_keys.pixels)
         return list(dict.fromkeys(keys))
 
     @property
     def out_keys(self) -> list[str]:
         keys = []
-        if self.supervised:
+        if self.supervised_coeff is not None:
             keys += ["loss_supervised", "accuracy"]
-        if self.value:
+        if self.value_coeff is not None:
             keys.append("loss_value")
-        if self.reconstruction:
+        if self.reconstruction_coeff is not None:
             keys.append("loss_reconstruction")
-        return [*keys, "loss_l2"]
+        if self.l2_coeff is not None:
+            keys.append("loss_l2")
+        return keys
 
     def regularised_weights(self) -> list[nn.Parameter]:
         """The parameters the L2 term penalises (see the class docstring)."""
@@ -201,9 +234,9 @@ class SAEVLoss(LossModule):
             modules = self._l2_modules
         else:
             modules = list(self._trunk_modules())
-            if self.supervised:
+            if self.supervised_coeff is not None:
                 modules.append(self.actor_network)
-            if self.value:
+            if self.value_coeff is not None:
                 modules.append(self.critic_network)
         weights = {id(p): p for m in modules for p in m.parameters() if p.ndim >= 2}
         return list(weights.values())
@@ -231,22 +264,22 @@ class SAEVLoss(LossModule):
         dist = self.actor_network.get_dist(tensordict)
         out = {}
         weight = None
-        if self.value:
+        if self.value_coeff is not None:
             self.critic_network(tensordict)
             value = tensordict.get(self.tensor_keys.value)
             target = self._returns(tensordict, value)
-            error = target - value
-            out["loss_value"] = self.value_weight * (0.5 * error.pow(2)).mean()
-            weight = error.detach().clamp_min(0.0).squeeze(-1)
-        if self.supervised:
+            error = (target - value).squeeze(-1)
+            out["loss_value"] = self.value_coeff * self._reduce_loss(0.5 * error.pow(2))
+            weight = error.detach().clamp_min(0.0)
+        if self.supervised_coeff is not None:
             action = tensordict.get(self.tensor_keys.action)
             cross_entropy = -dist.log_prob(action)
             if weight is not None:
                 cross_entropy = cross_entropy * weight
-            out["loss_supervised"] = self.supervised_weight * cross_entropy.mean()
+            out["loss_supervised"] = self.supervised_coeff * self._reduce_loss(cross_entropy)
             logits = tensordict.get(self.tensor_keys.logits)
             out["accuracy"] = (logits.argmax(-1) == action).float().mean().detach()
-        if self.reconstruction:
+        if self.reconstruction_coeff is not None:
             self.decoder(tensordict)
             pixels = tensordict.get(self.tensor_keys.pixels)
             recon = tensordict.get(self.tensor_keys.reconstruction)
@@ -260,15 +293,19 @@ class SAEVLoss(LossModule):
                 per_sample = squared.mean(-1)
             else:
                 per_sample = squared.sum(-1)
-            out["loss_reconstruction"] = self.reconstruction_weight * (0.5 * per_sample).mean()
-        out["loss_l2"] = self.l2 * 0.5 * sum(w.pow(2).sum() for w in self.regularised_weights())
+            out["loss_reconstruction"] = self.reconstruction_coeff * self._reduce_loss(
+                0.5 * per_sample
+            )
+        if self.l2_coeff is not None:
+            squares = sum(w.pow(2).sum() for w in self.regularised_weights())
+            out["loss_l2"] = self.l2_coeff * 0.5 * squares
         return TensorDict(out, batch_size=[])
 
     def _returns(self, tensordict: TensorDictBase, value: torch.Tensor) -> torch.Tensor:
         target = tensordict.get(self.tensor_keys.returns, None)
         if target is None:
             raise KeyError(
-                f"SAEVLoss(value=True) needs the demonstration return under "
+                f"SAEVLoss: the value term needs the demonstration return under "
                 f"{self.tensor_keys.returns!r}; the batch has {list(tensordict.keys())}"
             )
         return like_value(target, value, key=self.tensor_keys.returns, loss="SAEVLoss")

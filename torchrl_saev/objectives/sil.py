@@ -11,7 +11,7 @@ from tensordict.utils import NestedKey
 from torch.nn import functional as F
 from torchrl.objectives import LossModule
 
-from torchrl_saev.objectives.tba3c import actor_critic_forward, like_value
+from torchrl_saev.objectives.common import actor_critic_forward, like_value
 
 
 class SILLoss(LossModule):
@@ -61,7 +61,7 @@ class SILLoss(LossModule):
     replay; pass it to the sampler's ``update_priority``.
 
     The actor runs before the critic on the same data (see
-    :func:`~torchrl_saev.objectives.tba3c.actor_critic_forward`), so a critic on
+    :func:`~torchrl_saev.objectives.common.actor_critic_forward`), so a critic on
     the actor's features shares its trunk; modules are used as given.
 
     Args:

@@ -1,0 +1,105 @@
+"""Helpers shared by the losses and the value estimator: key checks, shapes, and running an
+actor-critic whose critic may read the actor's features."""
+
+from __future__ import annotations
+
+from collections.abc import Iterable
+
+import torch
+from tensordict import TensorDictBase
+from tensordict.nn import (
+    ProbabilisticTensorDictSequential,
+    TensorDictModule,
+    TensorDictModuleBase,
+)
+from tensordict.utils import NestedKey
+from torch import distributions as d
+
+
+def require_keys(
+    tensordict: TensorDictBase, keys: Iterable[NestedKey], reader: str, owner: str
+) -> None:
+    """Raises a ``KeyError`` naming the ``keys`` the ``reader`` (e.g. ``"critic"``) of
+    ``owner`` (a loss or estimator name) needs and ``tensordict`` lacks, and what it holds."""
+    present = set(tensordict.keys(include_nested=True))
+    missing = [key for key in keys if key not in present]
+    if missing:
+        raise KeyError(
+            f"{owner}: the input tensordict has no entry {missing} read by the {reader}; "
+            f"it holds {sorted(map(str, present))}"
+        )
+
+
+def like_value(
+    entry: torch.Tensor, value: torch.Tensor, *, key: NestedKey, loss: str
+) -> torch.Tensor:
+    """``entry`` shaped like the critic's value ``[*B, 1]``; a ``[*B]`` entry (as TorchRL's
+    ``priority_weight``) gets the trailing 1. Any other shape is an error naming ``key``."""
+    if entry.shape == value.shape[:-1]:
+        entry = entry.unsqueeze(-1)
+    if entry.shape != value.shape:
+        raise ValueError(
+            f"{loss}: {key!r} must be shaped {tuple(value.shape)} like the critic's value "
+            f"(or without the trailing 1), got {tuple(entry.shape)}"
+        )
+    return entry.to(value.dtype)
+
+
+def actor_critic_forward(
+    actor: ProbabilisticTensorDictSequential,
+    critic: TensorDictModule,
+    tensordict: TensorDictBase,
+    *,
+    value_key: NestedKey,
+    loss: str,
+) -> tuple[d.Distribution, torch.Tensor]:
+    """Runs the actor, then the critic, on ``tensordict``; returns ``(dist, value)``.
+
+    The actor runs on a copy holding only its inputs, so that the features it
+    writes (e.g. ``"hidden"``) are fresh and carry gradients; a critic reading
+    them gets these, never stale ones a collector may have stored in
+    ``tensordict``. Thus a shared trunk runs once and receives the gradients of
+    both heads through one graph. A critic on the raw observation (any TorchRL
+    ``ValueOperator``) reads it from ``tensordict`` as usual. ``tensordict``
+    itself is not modified.
+    """
+    require_keys(tensordict, actor.in_keys, "actor", loss)
+    actor_td = tensordict.select(*actor.in_keys)
+    dist = actor.get_dist(actor_td)
+    critic_td = tensordict.select(*critic.in_keys, strict=False)
+    critic_td.update(actor_td.select(*critic.in_keys, strict=False))
+    require_keys(critic_td, critic.in_keys, "critic", loss)
+    return dist, critic(critic_td).get(value_key)
+
+
+class _ActorFeaturesCritic(TensorDictModuleBase):
+    """The actor's deterministic part (its features), then the critic on them."""
+
+    def __init__(self, actor: ProbabilisticTensorDictSequential, critic: TensorDictModule) -> None:
+        super().__init__()
+        self.actor = actor
+        self.critic = critic
+        keys = dict.fromkeys([*actor.in_keys, *critic.in_keys])
+        self.in_keys = [key for key in keys if key not in actor.out_keys]
+        self.out_keys = list(critic.out_keys)
+
+    def forward(self, tensordict: TensorDictBase) -> TensorDictBase:
+        self.actor.get_dist_params(tensordict)
+        return self.critic(tensordict)
+
+
+def state_value_network(
+    actor: ProbabilisticTensorDictSequential, critic: TensorDictModule
+) -> TensorDictModuleBase:
+    """The module computing a state's value from that state's entries, for a value estimator.
+
+    That is ``critic`` itself when it reads the observation (a TorchRL
+    ``ValueOperator``). When it reads features the actor writes, as
+    :func:`~torchrl_saev.models.make_a3c_modules`'s shared trunk does, it is the
+    actor's deterministic part followed by the critic, whose ``in_keys`` are the
+    actor's inputs: so the value of a next state, which carries no features, can
+    be computed. The modules are used as given (no copy).
+    """
+    if set(critic.in_keys) & set(actor.out_keys):
+        return _ActorFeaturesCritic(actor, critic)
+    return critic
