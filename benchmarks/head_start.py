@@ -88,11 +88,9 @@ def run_variant(base, segments, states, reference_logp, *, kind, drop, budgets, 
     loss = TBA3CLoss(
         modules.actor,
         modules.critic,
-        gamma=0.99,
-        value_transform=paper_value_transform(),
         entropy_coeff=0.0 if drop == "entropy" else 0.01,
         critic_coeff=0.0 if drop == "value" else 0.5,
-    )
+    ).make_value_estimator(gamma=0.99, value_transform=paper_value_transform())
     cfg = OmegaConf.create(
         {
             "kind": kind,
@@ -144,12 +142,8 @@ def main() -> None:
         key = "fc2_rescaled" if normalize else "fc2_as_trained"
         result[key] = policy_stats(base.network, reference_logp, states)
         segments = collect(base.actor, args.game, args.updates, seed=1)
-        probe = TBA3CLoss(
-            base.actor,
-            base.critic,
-            gamma=0.99,
-            value_transform=paper_value_transform(),
-            critic_coeff=0.5,
+        probe = TBA3CLoss(base.actor, base.critic, critic_coeff=0.5).make_value_estimator(
+            gamma=0.99, value_transform=paper_value_transform()
         )
         result[key]["grad_norm_per_term"] = grad_shares(probe, base.network, segments[:16])
         for kind in ("tf", "torch"):

@@ -84,7 +84,8 @@ def learner_samples_per_s(updates: int, kind: str) -> float:
     # torch's shared step wrapper are capped: forget the previous measurements' ones
     torch._dynamo.reset()
     modules = make_a3c_modules(NUM_ACTIONS)
-    loss = TBA3CLoss(modules.actor, modules.critic, value_transform=paper_value_transform())
+    loss = TBA3CLoss(modules.actor, modules.critic)
+    loss.make_value_estimator(value_transform=paper_value_transform())
     learner = A3CLearner(
         loss, GlobalNetwork.from_config(modules.network.parameters(), _optim_cfg(kind))
     )

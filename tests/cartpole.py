@@ -30,7 +30,8 @@ def cartpole_parts(gamma: float = 0.99, entropy_coeff: float = 0.01) -> Training
         distribution_class=Categorical,
     )
     critic = ValueOperator(critic_net, in_keys=["observation"])
-    loss = TBA3CLoss(actor, critic, gamma=gamma, entropy_coeff=entropy_coeff, critic_coeff=0.5)
+    loss = TBA3CLoss(actor, critic, entropy_coeff=entropy_coeff, critic_coeff=0.5)
+    loss.make_value_estimator(gamma=gamma)
     network = nn.ModuleDict({"actor": actor, "critic": critic})
     return TrainingParts(
         network=network,

@@ -109,11 +109,8 @@ CASES = {
 def test_values_match_hand_computation(case, transform):
     terminated, truncated = CASES[case]
     actor, critic = tabular_modules()
-    loss = TBA3CLoss(
-        actor,
-        critic,
-        gamma=GAMMA,
-        value_transform=paper_value_transform() if transform else None,
+    loss = TBA3CLoss(actor, critic).make_value_estimator(
+        gamma=GAMMA, value_transform=paper_value_transform() if transform else None
     )
     data = batch(terminated, truncated)
     out = loss(data)
@@ -146,16 +143,19 @@ def test_next_state_values_only_where_needed(terminated, truncated, next_batch):
     actor, critic = tabular_modules()
     seen = []
     critic.module.register_forward_hook(lambda m, args, out: seen.append(tuple(args[0].shape)))
-    TBA3CLoss(actor, critic, gamma=GAMMA)(batch(terminated, truncated))
+    TBA3CLoss(actor, critic).make_value_estimator(gamma=GAMMA)(batch(terminated, truncated))
     expected = [] if next_batch is None else [(next_batch, 5)]
     assert seen == [*expected, (2, 3, 5)]
 
 
 def test_sum_and_none_reductions():
     actor, critic = tabular_modules()
-    mean = TBA3CLoss(actor, critic, gamma=GAMMA)(batch([(0, 1)]))
-    total = TBA3CLoss(actor, critic, gamma=GAMMA, reduction="sum")(batch([(0, 1)]))
-    per_step = TBA3CLoss(actor, critic, gamma=GAMMA, reduction="none")(batch([(0, 1)]))
+    mean, total, per_step = (
+        TBA3CLoss(actor, critic, reduction=reduction).make_value_estimator(gamma=GAMMA)(
+            batch([(0, 1)])
+        )
+        for reduction in ("mean", "sum", "none")
+    )
     for name in ("loss_objective", "loss_entropy", "loss_critic"):
         assert total[name].item() == pytest.approx(6 * mean[name].item(), rel=1e-5)
         assert per_step[name].shape == (2, 3)
@@ -204,7 +204,8 @@ def grads(network) -> dict[str, torch.Tensor | None]:
 
 
 def test_gradients_reach_trunk_and_heads_once(modules):
-    loss = TBA3CLoss(modules.actor, modules.critic, value_transform=paper_value_transform())
+    loss = TBA3CLoss(modules.actor, modules.critic)
+    loss.make_value_estimator(value_transform=paper_value_transform())
     assert {id(p) for p in loss.parameters()} == {id(p) for p in modules.network.parameters()}
     data = a3c_batch()
     out = loss(data)
@@ -230,7 +231,8 @@ def test_gradients_reach_trunk_and_heads_once(modules):
 
 
 def test_bootstrap_uses_next_state_features(modules):
-    loss = TBA3CLoss(modules.actor, modules.critic, value_transform=paper_value_transform())
+    loss = TBA3CLoss(modules.actor, modules.critic)
+    loss.make_value_estimator(value_transform=paper_value_transform())
     data = a3c_batch()
     loss(data)
     with torch.no_grad():
@@ -258,10 +260,15 @@ def test_set_keys_renames_every_entry():
     from torchrl.modules import ValueOperator
 
     actor, critic = tabular_modules()
-    reference = TBA3CLoss(actor, critic, gamma=GAMMA)(batch([(0, 1)], [(1, 0)]))
+    reference = TBA3CLoss(actor, critic).make_value_estimator(gamma=GAMMA)(
+        batch([(0, 1)], [(1, 0)])
+    )
     renamed_critic = ValueOperator(critic.module, in_keys=["observation"], out_keys=["v"])
-    loss = TBA3CLoss(actor, renamed_critic, gamma=GAMMA)
-    loss.set_keys(value="v", value_target="R", action="a", reward="r", done="d", terminated="term")
+    loss = TBA3CLoss(actor, renamed_critic)
+    # as in TorchRL, keys first: the estimator checks that the critic writes its value key
+    loss.set_keys(value="v", value_target="R", action="a", reward="r", done="d")
+    loss.make_value_estimator(gamma=GAMMA)
+    loss.set_keys(terminated="term")  # forwarded to the estimator made before
     data = batch([(0, 1)], [(1, 0)])
     data.rename_key_("action", "a")
     for old, new in (("reward", "r"), ("done", "d"), ("terminated", "term")):
@@ -287,7 +294,7 @@ def test_bad_input_names_the_key():
     with pytest.raises(ValueError, match=r"\(2, 3, 1\)"):
         loss(bad)
     with pytest.raises(ValueError, match="gamma"):
-        TBA3CLoss(actor, critic, gamma=1.5)
+        loss.make_value_estimator(gamma=1.5)
 
 
 def cartpole(onehot: bool):
@@ -320,7 +327,7 @@ def train(env, actor, critic, frames: int, frames_per_batch: int = 50) -> list[l
     from torchrl.collectors import Collector
 
     torch.set_num_threads(1)
-    loss = TBA3CLoss(actor, critic, gamma=0.99)
+    loss = TBA3CLoss(actor, critic).make_value_estimator(gamma=0.99)
     optim = torch.optim.Adam(loss.parameters(), lr=1e-2)
     collector = Collector(
         env,

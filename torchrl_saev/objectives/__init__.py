@@ -1,7 +1,17 @@
-"""Losses of the paper, as TorchRL :class:`~torchrl.objectives.LossModule` s."""
+"""Losses of the paper, as TorchRL :class:`~torchrl.objectives.LossModule` s, and the
+transformed Bellman target as a TorchRL value estimator."""
 
+from torchrl_saev.objectives.common import actor_critic_forward, state_value_network
 from torchrl_saev.objectives.saev import SAEVLoss
 from torchrl_saev.objectives.sil import SILLoss
-from torchrl_saev.objectives.tba3c import TBA3CLoss, actor_critic_forward
+from torchrl_saev.objectives.tba3c import TBA3CLoss
+from torchrl_saev.objectives.transformed_bellman import TransformedBellmanEstimator
 
-__all__ = ["SAEVLoss", "SILLoss", "TBA3CLoss", "actor_critic_forward"]
+__all__ = [
+    "SAEVLoss",
+    "SILLoss",
+    "TBA3CLoss",
+    "TransformedBellmanEstimator",
+    "actor_critic_forward",
+    "state_value_network",
+]

@@ -150,11 +150,9 @@ def build_parts(cfg: DictConfig, modules: A3CModules, network: GlobalNetwork) ->
     loss = TBA3CLoss(
         modules.actor,
         modules.critic,
-        gamma=cfg.loss.gamma,
-        value_transform=value_transform(cfg),
         entropy_coeff=cfg.loss.entropy_coeff,
         critic_coeff=cfg.loss.critic_coeff,
-    )
+    ).make_value_estimator(gamma=cfg.loss.gamma, value_transform=value_transform(cfg))
     sil = build_sil(cfg, modules, network) if cfg.algo.sil.enabled else None
     return TrainingParts(
         network=modules.network,
