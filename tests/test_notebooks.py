@@ -107,7 +107,7 @@ def test_results_notebook_draws_a_synthetic_sweep(tmp_path: Path) -> None:
 
 
 @pytest.mark.slow
-def test_reuse_losses_notebook_runs_with_a_small_budget(tmp_path: Path) -> None:
+def test_02_reuse_losses_notebook_runs_with_a_small_budget(tmp_path: Path) -> None:
     notebook = run_notebook(
         "02_reuse_losses.ipynb",
         {
@@ -124,6 +124,19 @@ def test_reuse_losses_notebook_runs_with_a_small_budget(tmp_path: Path) -> None:
     assert re.search(r"update +10: supervised \d+\.\d+ value +\d+\.\d+ accuracy", text)
     assert re.search(r"^\[SL\+V\] \+ PPO\+SIL: \d+\.\d$", text, flags=re.M)
     assert re.search(r"^PPO from scratch: \d+\.\d$", text, flags=re.M)
+    # ClipPPOLoss with the h value estimator trained a critic in h-space: CartPole's returns
+    # (rewards scaled by 0.1) are at most 10, so h-space values and returns stay below
+    # h(10) = 2.4, and the returns are smaller than the raw ones
+    values = re.search(
+        r"^the critic's h-space values of the demonstration states: mean (-?\d+\.\d+) "
+        r"\(their returns: mean (\d+\.\d+) in h-space, (\d+\.\d+) raw\)$",
+        text,
+        flags=re.M,
+    )
+    assert values, text
+    value, h_return, raw_return = map(float, values.groups())
+    assert abs(value) < 2.4 and 0 < h_return < min(2.4, raw_return)
+    assert re.search(r"^PPO\+SIL with h: \d+\.\d$", text, flags=re.M)
     assert images_in(notebook) == 1
 
 
