@@ -53,14 +53,11 @@ def build_pretrainer(job: PretrainJob, num_actions: int) -> Pretrainer:
         modules.actor,
         modules.critic,
         decoder,
-        supervised=p.supervised,
-        value=p.value,
-        reconstruction=p.reconstruction,
-        supervised_weight=p.supervised_weight,
-        value_weight=p.value_weight,
-        reconstruction_weight=p.reconstruction_weight,
+        supervised_coeff=p.supervised_weight if p.supervised else None,
+        value_coeff=p.value_weight if p.value else None,
+        reconstruction_coeff=p.reconstruction_weight if p.reconstruction else None,
         reconstruction_reduction=p.reconstruction_reduction,
-        l2=p.l2,
+        l2_coeff=p.l2,
     )
     params = list(modules.network.parameters())
     if decoder is not None:

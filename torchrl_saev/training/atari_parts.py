@@ -145,14 +145,13 @@ def build_sil(setup: AtariSetup, modules: A3CModules, shared: SharedParameters) 
 
 
 def build_parts(setup: AtariSetup, modules: A3CModules, shared: SharedParameters) -> TrainingParts:
+    space = setup.return_space
     loss = TBA3CLoss(
         modules.actor,
         modules.critic,
-        gamma=setup.return_space.gamma,
-        value_transform=setup.return_space.value_transform,
         entropy_coeff=setup.loss.entropy_coeff,
         critic_coeff=setup.loss.critic_coeff,
-    )
+    ).make_value_estimator(gamma=space.gamma, value_transform=space.value_transform)
     sil = build_sil(setup, modules, shared) if setup.sil.enabled else None
     return TrainingParts(
         network=modules.network,
