@@ -15,12 +15,11 @@ from torchrl_saev.checkpoint import load_checkpoint
 from torchrl_saev.return_space import ReturnSpace
 from torchrl_saev.run_dir import RunDir
 from torchrl_saev.training.a3c_learner import A3CLearner
-from torchrl_saev.training.background_testing import TestRequest, TestResult
+from torchrl_saev.training import background_testing as bt
 from torchrl_saev.training.config import OptimConfig, SILConfig, TrainerConfig
 from torchrl_saev.training.episodes import EpisodeQueue
 from torchrl_saev.training.shared_parameters import SharedParameters
 from torchrl_saev.training.sil_learner import SILLearner
-from torchrl_saev.training.testing_score import TestingScore
 from torchrl_saev.training.trainer import Trainer
 from torchrl_saev.typed_config import ConfigError, from_mapping
 
@@ -124,7 +123,7 @@ def test_the_trainer_stores_the_return_space_and_calls_on_scores(tmp_path):
     state = load_checkpoint(RunDir(tmp_path).checkpoint)
     assert ReturnSpace.from_dict(state["return_space"]) == parts.return_space
     trainer.logger = trainer._make_logger()
-    result = TestResult(TestRequest(0, 0.0, 10), TestingScore(1.0, 1, 10), 0.1)
+    result = bt.TestResult(bt.TestRequest(0, 0.0, 10), bt.TestingScore(1.0, 1, 10), 0.1)
     trainer._record([result])
     assert [run.path for run in drawn] == [tmp_path]
     assert RunDir(tmp_path).score_steps() == [0]
