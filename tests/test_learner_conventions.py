@@ -14,8 +14,8 @@ from torch import nn
 from torchrl_saev.checkpoint import load_checkpoint
 from torchrl_saev.return_space import ReturnSpace
 from torchrl_saev.run_dir import RunDir
-from torchrl_saev.training.a3c_learner import A3CLearner
 from torchrl_saev.training import background_testing as bt
+from torchrl_saev.training.a3c_learner import A3CLearner
 from torchrl_saev.training.config import OptimConfig, SILConfig, TrainerConfig
 from torchrl_saev.training.episodes import EpisodeQueue
 from torchrl_saev.training.shared_parameters import SharedParameters
