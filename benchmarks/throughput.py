@@ -150,7 +150,14 @@ def _optim_cfg(kind: str, compile_step: bool = True) -> OptimConfig:
     return OptimConfig(kind=kind, eps=1e-4, compile_step=compile_step)  # Pong's eps
 
 
-def full_loop(steps: int, workers: int, optim_kind: str) -> dict:
+def full_loop_windows(
+    steps: int, workers: int, optim_kind: str, log_interval: int = 2000
+) -> tuple[list[tuple[int, float]], float]:
+    """Runs the full loop for ``steps`` agent steps, testing out of the way.
+
+    Returns the logged ``(step, train/steps_per_s)`` windows, each the rate since the
+    previous one (the first includes the actors' start-up), and the wall time of the run.
+    """
     with tempfile.TemporaryDirectory() as tmp:
         with initialize_config_dir(config_dir=CONF_DIR, version_base=None):
             cfg = compose(
@@ -166,7 +173,7 @@ def full_loop(steps: int, workers: int, optim_kind: str) -> dict:
                     "eval.at_start=false",
                     f"eval.interval={10 * steps}",
                     "eval.steps=100",
-                    "logger.log_interval=2000",
+                    f"logger.log_interval={log_interval}",
                 ],
             )
         start = time.perf_counter()
@@ -174,7 +181,13 @@ def full_loop(steps: int, workers: int, optim_kind: str) -> dict:
         elapsed = time.perf_counter() - start
         path = Path(tmp) / "logs" / "train" / "scalars" / "train" / "steps_per_s.csv"
         with open(path) as f:
-            rates = [float(row[1]) for row in csv.reader(f)]
+            windows = [(int(float(row[0])), float(row[1])) for row in csv.reader(f)]
+    return windows, elapsed
+
+
+def full_loop(steps: int, workers: int, optim_kind: str) -> dict:
+    windows, elapsed = full_loop_windows(steps, workers, optim_kind)
+    rates = [rate for _, rate in windows]
     # the first window includes the actors' start-up
     steady = rates[1:] or rates
     return {

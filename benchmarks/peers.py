@@ -1,0 +1,256 @@
+"""Our full training loop against Stable-Baselines3's A2C on Pong; prints one JSON object.
+
+- ``sb3``: SB3's A2C as an SB3 user runs it on Atari: ``make_atari_env(
+  "PongNoFrameskip-v4", n_envs=16, seed=0)`` (a ``DummyVecEnv``), ``VecFrameStack(n_stack=4)``,
+  ``A2C("CnnPolicy", env, n_steps=5)`` with TF-like RMSprop (eps 1e-5), all else SB3's
+  defaults. After a warm-up ``learn(--warmup)``, ``learn(--steps, reset_num_timesteps=False)``
+  is timed. One agent step is one step of each env of the vec env (4 frames), as ours.
+- ``ours``: ``torchrl_saev.train.run`` on ``+exp=pong algo=a3ctb pretrain=none`` (16
+  actors, t_max 20), testing out of the way as in ``throughput.py``; the rate over the
+  ``--steps`` agent steps after the first ``--warmup`` ones, from the training log.
+- ``ideal_steps_per_s``: 2 / (t_env + t_actor + t_learner), the rate if the per-agent-step
+  costs, each measured alone on one thread in the same sitting, were spread over the two
+  cores with nothing lost: one ``make_atari_env`` env step with a random action, one state
+  of the A3C actor's forward on a batch of 16 (no grad), one learner sample (A3CTB update
+  of a 20-step segment). ``ours_vs_ideal`` is the loop's fraction of it; ``learner_vs_floor``
+  the learner's samples/s over the network's forward+backward floor.
+
+Each run is its own subprocess (neither inherits the other's threads or allocations), run
+one after the other, ``--repeats`` times interleaved (sb3, ours, sb3, ours, ...) since a
+shared machine's load drifts; the medians are compared.
+
+Needs the ``bench`` extra: ``pip install -e '.[bench]'``.
+
+Usage: ``python benchmarks/peers.py [--steps 38400] [--warmup 4000] [--repeats 3]``
+"""
+
+from __future__ import annotations
+
+import argparse
+import importlib.metadata
+import importlib.util
+import json
+import os
+import platform
+import statistics
+import subprocess
+import sys
+import tempfile
+import time
+from pathlib import Path
+
+NUM_ACTORS = 16  # both sides: SB3's n_envs and our collector.num_actors (+exp=pong default)
+# agent steps per batch of our loop (16 actors x t_max 20): --steps and --warmup are rounded
+# up to whole batches, which are also whole SB3 rollouts (16 x n_steps 5), so both sides
+# time the same number of agent steps
+BATCH = 320
+ROLES = ("sb3", "ours", "costs")
+
+
+def sb3_steps_per_s(steps: int, warmup: int) -> dict:
+    """SB3's A2C on Pong: agent steps/s of ``learn`` after a warm-up ``learn``."""
+    import ale_py
+    import gymnasium as gym
+    import torch
+    from stable_baselines3 import A2C
+    from stable_baselines3.common.env_util import make_atari_env
+    from stable_baselines3.common.sb2_compat.rmsprop_tf_like import RMSpropTFLike
+    from stable_baselines3.common.vec_env import VecFrameStack
+
+    gym.register_envs(ale_py)  # gymnasium >= 1.0 no longer finds the ALE ids by itself
+    env = VecFrameStack(make_atari_env("PongNoFrameskip-v4", n_envs=NUM_ACTORS, seed=0), 4)
+    model = A2C(
+        "CnnPolicy",
+        env,
+        n_steps=5,
+        policy_kwargs=dict(optimizer_class=RMSpropTFLike, optimizer_kwargs=dict(eps=1e-5)),
+    )
+    model.learn(total_timesteps=warmup)
+    first = model.num_timesteps
+    start = time.perf_counter()
+    model.learn(total_timesteps=steps, reset_num_timesteps=False)
+    elapsed = time.perf_counter() - start
+    timed = model.num_timesteps - first
+    env.close()
+    return {
+        "steps_per_s": timed / elapsed,
+        "timed_steps": timed,
+        "timed_s": elapsed,
+        "warmup_steps": first,
+        "torch_threads": torch.get_num_threads(),
+        "device": str(model.device),
+    }
+
+
+def ours_steps_per_s(steps: int, warmup: int) -> dict:
+    """Our full loop: agent steps/s over the ``steps`` after the first ``warmup``."""
+    import throughput  # benchmarks/ is on sys.path: it is this script's directory
+    import torch
+
+    assert BATCH == NUM_ACTORS * throughput.T_MAX, "BATCH is the loop's batch"
+    # log_interval=1 logs every batch, so the warm-up ends on a batch boundary
+    windows, wall = throughput.full_loop_windows(warmup + steps, 1, "tf", log_interval=1)
+    timed, seconds, previous = 0, 0.0, 0
+    for step, rate in windows:
+        if previous >= warmup:
+            timed += step - previous
+            seconds += (step - previous) / rate  # a window's time from its steps and rate
+        previous = step
+    return {
+        "steps_per_s": timed / seconds,
+        "timed_steps": timed,
+        "timed_s": seconds,
+        "warmup_steps": warmup,
+        "wall_s": wall,
+        # the learner's (this process's); the collector worker runs TorchRL's
+        # num_sub_threads=1 (training/collector.py), the testing process 1
+        "torch_threads": torch.get_num_threads(),
+        "collector_worker_threads": 1,
+    }
+
+
+def actor_s_per_state(batches: int) -> float:
+    """The A3C actor's forward (with sampling) on batches of 16 states, per state."""
+    import throughput
+    import torch
+    from tensordict import TensorDict
+
+    from torchrl_saev.models import make_a3c_modules
+
+    actor = make_a3c_modules(throughput.NUM_ACTIONS).actor
+    pixels = torch.randint(0, 256, (NUM_ACTORS, 4, 88, 88), dtype=torch.uint8)
+    with torch.no_grad():  # as the collector's actors
+        for _ in range(3):  # warm-up
+            actor(TensorDict({"pixels": pixels}, [NUM_ACTORS]))
+        start = time.perf_counter()
+        for _ in range(batches):
+            actor(TensorDict({"pixels": pixels}, [NUM_ACTORS]))
+    return (time.perf_counter() - start) / (batches * NUM_ACTORS)
+
+
+def per_step_costs(env_steps: int, updates: int, threads: int) -> dict:
+    """Seconds per agent step of each part of the loop, measured alone."""
+    import throughput
+    import torch
+
+    # the ideal spreads one-thread costs over two cores: a cost measured on two threads
+    # would count the parallelism twice
+    torch.set_num_threads(threads)
+    t_env = 1.0 / throughput.env_steps_per_s(env_steps)
+    t_actor = actor_s_per_state(updates)
+    learner = throughput.learner_samples_per_s(updates, "tf")
+    floor = throughput.floor_samples_per_s(updates)
+    return {
+        "t_env_s": t_env,
+        "t_actor_s": t_actor,
+        "t_learner_s": 1.0 / learner,
+        "learner_samples_per_s": learner,
+        "floor_samples_per_s": floor,
+        "learner_vs_floor": learner / floor,
+        "ideal_steps_per_s": 2.0 / (t_env + t_actor + 1.0 / learner),
+        "torch_threads": torch.get_num_threads(),
+    }
+
+
+def child(args: argparse.Namespace) -> None:
+    if args.role == "sb3":
+        result = sb3_steps_per_s(args.steps, args.warmup)
+    elif args.role == "ours":
+        result = ours_steps_per_s(args.steps, args.warmup)
+    else:
+        result = per_step_costs(args.env_steps, args.updates, args.cost_threads)
+    Path(args.out).write_text(json.dumps(result))
+
+
+def spawn(role: str, args: argparse.Namespace) -> dict:
+    """Runs one role in a fresh interpreter; its output goes to stderr, its result back."""
+    with tempfile.TemporaryDirectory() as tmp:
+        out = Path(tmp) / "result.json"
+        command = [
+            sys.executable,
+            str(Path(__file__).resolve()),
+            f"--role={role}",
+            f"--out={out}",
+            f"--steps={args.steps}",
+            f"--warmup={args.warmup}",
+            f"--env-steps={args.env_steps}",
+            f"--updates={args.updates}",
+            f"--cost-threads={args.cost_threads}",
+        ]
+        start = time.perf_counter()
+        # stdout to our stderr: this process's stdout carries only the one JSON object
+        subprocess.run(command, check=True, stdout=sys.stderr)
+        result = json.loads(out.read_text())
+    result["process_s"] = time.perf_counter() - start
+    return result
+
+
+def version(package: str) -> str | None:
+    try:
+        return importlib.metadata.version(package)
+    except importlib.metadata.PackageNotFoundError:
+        return None
+
+
+def main() -> None:
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument("--steps", type=int, default=38_400, help="timed agent steps per run")
+    parser.add_argument("--warmup", type=int, default=4_000, help="agent steps before timing")
+    parser.add_argument("--repeats", type=int, default=3, help="interleaved sb3/ours pairs")
+    parser.add_argument("--env-steps", type=int, default=3_000, help="env steps for t_env")
+    parser.add_argument("--updates", type=int, default=100, help="learner/floor/actor iterations")
+    parser.add_argument("--cost-threads", type=int, default=1, help="torch threads for costs")
+    parser.add_argument("--role", choices=ROLES, help=argparse.SUPPRESS)
+    parser.add_argument("--out", help=argparse.SUPPRESS)
+    args = parser.parse_args()
+    args.steps = -(-args.steps // BATCH) * BATCH
+    args.warmup = -(-args.warmup // BATCH) * BATCH
+    if args.role:
+        child(args)
+        return
+    if importlib.util.find_spec("stable_baselines3") is None:
+        sys.exit("peers.py needs Stable-Baselines3: pip install -e '.[bench]'")
+
+    start = time.perf_counter()
+    costs = spawn("costs", args)
+    sb3_runs, our_runs = [], []
+    for _ in range(args.repeats):
+        sb3_runs.append(spawn("sb3", args))
+        our_runs.append(spawn("ours", args))
+    sb3 = statistics.median(run["steps_per_s"] for run in sb3_runs)
+    ours = statistics.median(run["steps_per_s"] for run in our_runs)
+    result = {
+        "sb3_steps_per_s": sb3,
+        "ours_steps_per_s": ours,
+        "ours_vs_sb3": ours / sb3,
+        "ideal_steps_per_s": costs["ideal_steps_per_s"],
+        "ours_vs_ideal": ours / costs["ideal_steps_per_s"],
+        "sb3_vs_ideal": sb3 / costs["ideal_steps_per_s"],
+        "sb3_runs_steps_per_s": [run["steps_per_s"] for run in sb3_runs],
+        "ours_runs_steps_per_s": [run["steps_per_s"] for run in our_runs],
+        "costs": costs,
+        "sb3_runs": sb3_runs,
+        "ours_runs": our_runs,
+        "steps": args.steps,
+        "warmup": args.warmup,
+        "repeats": args.repeats,
+        "machine": {
+            "platform": platform.platform(),
+            "cores": os.cpu_count(),
+            "python": platform.python_version(),
+            "OMP_NUM_THREADS": os.environ.get("OMP_NUM_THREADS"),
+            "torch_threads": {
+                "sb3": sb3_runs[0]["torch_threads"] if sb3_runs else None,
+                "ours_learner": our_runs[0]["torch_threads"] if our_runs else None,
+                "ours_collector_worker": 1,
+                "costs": costs["torch_threads"],
+            },
+            "versions": {p: version(p) for p in ("torch", "torchrl", "stable_baselines3")},
+        },
+        "total_s": time.perf_counter() - start,
+    }
+    print(json.dumps(result, indent=2))
+
+
+if __name__ == "__main__":
+    main()
