@@ -144,8 +144,14 @@ def test_next_state_values_only_where_needed(terminated, truncated, next_batch):
     seen = []
     critic.module.register_forward_hook(lambda m, args, out: seen.append(tuple(args[0].shape)))
     TBA3CLoss(actor, critic).make_value_estimator(gamma=GAMMA)(batch(terminated, truncated))
+    # one pass over the 2 x 3 states and the next states the targets use
+    assert seen == [(6 + (next_batch or 0), 5)]
+    # an estimator given its own value network computes the next states apart
+    seen.clear()
+    loss = TBA3CLoss(actor, critic).make_value_estimator(gamma=GAMMA, value_network=critic)
+    loss(batch(terminated, truncated))
     expected = [] if next_batch is None else [(next_batch, 5)]
-    assert seen == [*expected, (2, 3, 5)]
+    assert seen == [(2, 3, 5), *expected]
 
 
 def test_sum_and_none_reductions():

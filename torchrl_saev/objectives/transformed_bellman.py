@@ -13,6 +13,14 @@ from torchrl_saev.functional import transformed_nstep_return
 from torchrl_saev.objectives.common import require_keys
 
 
+def bootstrap_steps(done: torch.Tensor, terminated: torch.Tensor) -> torch.Tensor:
+    """``[*B, T]``: the steps whose next-state value a target uses, the last of each row
+    and truncations (``done`` but not ``terminated``); never after a terminal."""
+    needed = done.squeeze(-1).clone()
+    needed[..., -1] = True
+    return needed & ~terminated.squeeze(-1)
+
+
 class TransformedBellmanEstimator(ValueEstimatorBase):
     r"""A3C's n-step targets of a ``[*B, T]`` segment, with the transformed Bellman operator.
 
@@ -243,9 +251,7 @@ class TransformedBellmanEstimator(ValueEstimatorBase):
     ) -> torch.Tensor:
         """``V(s_{t+1})`` shaped like the reward, computed only where the target uses it
         (zero elsewhere)."""
-        needed = done.squeeze(-1).clone()
-        needed[..., -1] = True
-        needed &= ~terminated.squeeze(-1)
+        needed = bootstrap_steps(done, terminated)
         bootstrap = torch.zeros(done.shape, device=done.device)
         if needed.any():
             value = self._value(
