@@ -47,8 +47,14 @@ class A3CTrunk(nn.Module):
     def forward(self, pixels: torch.Tensor) -> torch.Tensor:
         batch = pixels.shape[:-3]
         x = pixels.reshape(-1, *pixels.shape[-3:])
-        # in place only on the fresh copy a uint8 -> float conversion makes
-        x = x.float().div_(255.0) if not x.is_floating_point() else x / 255.0
+        # channels-last, as the conv weights (reset_parameters): oneDNN's convolutions
+        # ran a 21-state forward+backward in 19.7 instead of 22.6 ms (conv1 3.0 vs 6.0)
+        # on one thread; flatten below reads the logical (C, H, W) order either way.
+        # In place only on the fresh copy a uint8 -> float conversion makes
+        if x.is_floating_point():
+            x = x.contiguous(memory_format=torch.channels_last) / 255.0
+        else:
+            x = x.to(torch.float32, memory_format=torch.channels_last).div_(255.0)
         x = torch.relu(self.conv1(x))
         x = torch.relu(self.conv2(x))
         x = torch.relu(self.conv3(x))
@@ -78,6 +84,7 @@ class A3CNetwork(nn.Module):
             orthogonal_init_(getattr(self.trunk, name), math.sqrt(2.0))
         orthogonal_init_(self.fc2, 1.0)
         orthogonal_init_(self.fc3, 1.0)
+        self.trunk.to(memory_format=torch.channels_last)  # see A3CTrunk.forward
 
     def layer(self, name: str) -> nn.Module:
         """The layer called ``name`` (one of :data:`LAYER_NAMES`)."""
