@@ -33,6 +33,7 @@ loss:
   entropy_coeff: 0.01
   critic_coeff: 0.5
   reward_shift: 0.0         # the authors' code option: r + c*sign(r) (1.89 or 2.0); 0 = off
+  compile_targets: true     # the targets' backward recursion through torch.compile (eager fallback)
 
 optim:
   kind: tf                  # tf: the authors' tf.train.RMSPropOptimizer; torch: torch.optim.RMSprop (earlier versions)

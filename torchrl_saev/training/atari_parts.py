@@ -151,7 +151,9 @@ def build_parts(setup: AtariSetup, modules: A3CModules, shared: SharedParameters
         modules.critic,
         entropy_coeff=setup.loss.entropy_coeff,
         critic_coeff=setup.loss.critic_coeff,
-    ).make_value_estimator(gamma=space.gamma, value_transform=space.value_transform)
+    ).make_value_estimator(
+        gamma=space.gamma, value_transform=space.value_transform, compile=setup.loss.compile_targets
+    )
     sil = build_sil(setup, modules, shared) if setup.sil.enabled else None
     return TrainingParts(
         network=modules.network,

@@ -68,10 +68,12 @@ class OptimConfig:
 
 @dataclass(frozen=True)
 class LossConfig:
-    """The A3C loss's coefficients (``loss.*``; gamma belongs to the return space)."""
+    """The A3C loss's coefficients (``loss.*``; gamma belongs to the return space) and
+    whether its targets' recursion is compiled."""
 
     entropy_coeff: float = 0.01
     critic_coeff: float = 0.5
+    compile_targets: bool = True
 
 
 @dataclass(frozen=True)

@@ -11,10 +11,11 @@ its first one moves every weight by lr to 10 lr, wiping out transferred layers.
 from __future__ import annotations
 
 import logging
-from collections.abc import Callable, Sequence
+from collections.abc import Sequence
 
 import torch
 
+from torchrl_saev.compiled import CompiledFunction
 from torchrl_saev.optim import RMSpropTF
 from torchrl_saev.training.config import OptimConfig
 
@@ -59,21 +60,13 @@ def optimizer_kind(optimizer: torch.optim.Optimizer) -> str:
     return type(optimizer).__qualname__
 
 
-class CompiledStep:
+class CompiledStep(CompiledFunction):
     """``optimizer.step`` compiled by ``torch.compile``, falling back to eager when the
     compiler is unavailable (e.g. no C++ compiler on the machine)."""
 
     def __init__(self, optimizer: torch.optim.Optimizer):
+        super().__init__(optimizer.step, "the optimizer step")
         self.optimizer = optimizer
-        self._step: Callable[[], object] = torch.compile(optimizer.step)
-
-    def __call__(self) -> None:
-        try:
-            self._step()
-        except Exception as err:  # torch.compile raises many types; eager is always right
-            log.warning("compiling the optimizer step failed (%s); using the eager step", err)
-            self._step = self.optimizer.step
-            self._step()
 
 
 def annealed_lr(initial: float, step: int, total_steps: int, anneal: bool = True) -> float:
