@@ -29,6 +29,7 @@ import json
 import platform
 import tempfile
 import time
+from collections.abc import Sequence
 from pathlib import Path
 
 import torch
@@ -151,9 +152,14 @@ def _optim_cfg(kind: str, compile_step: bool = True) -> OptimConfig:
 
 
 def full_loop_windows(
-    steps: int, workers: int, optim_kind: str, log_interval: int = 2000
+    steps: int,
+    workers: int,
+    optim_kind: str,
+    log_interval: int = 2000,
+    overrides: Sequence[str] = (),
 ) -> tuple[list[tuple[int, float]], float]:
-    """Runs the full loop for ``steps`` agent steps, testing out of the way.
+    """Runs the full loop for ``steps`` agent steps, testing out of the way, with the
+    config ``overrides`` (e.g. ``threads=2``).
 
     Returns the logged ``(step, train/steps_per_s)`` windows, each the rate since the
     previous one (the first includes the actors' start-up), and the wall time of the run.
@@ -174,6 +180,7 @@ def full_loop_windows(
                     f"eval.interval={10 * steps}",
                     "eval.steps=100",
                     f"logger.log_interval={log_interval}",
+                    *overrides,
                 ],
             )
         start = time.perf_counter()
