@@ -10,7 +10,8 @@
   ``--steps`` agent steps after the first ``--warmup`` ones, from the training log.
 - ``ideal_steps_per_s``: 2 / (t_env + t_actor + t_learner), the rate if the per-agent-step
   costs, each measured alone on one thread in the same sitting, were spread over the two
-  cores with nothing lost: one ``make_atari_env`` env step with a random action, one state
+  cores with nothing lost: one agent step of the actors' 16 Pong envs stepped as one batch
+  (random actions, as one collector worker steps them), one state
   of the A3C actor's forward on a batch of 16 (no grad), one learner sample (A3CTB update
   of a 20-step segment). ``ours_vs_ideal`` is the loop's fraction of it; ``learner_vs_floor``
   the learner's samples/s over the network's forward+backward floor.
@@ -128,6 +129,29 @@ def actor_s_per_state(batches: int) -> float:
     return (time.perf_counter() - start) / (batches * NUM_ACTORS)
 
 
+def vector_env_s_per_step(steps: int) -> float:
+    """Seconds per agent step of the actors' env: the 16 Pong envs one collector worker
+    steps together (random actions), as the loop runs them; one env alone costs more
+    per step (0.63 against 0.40 ms here), since TorchRL converts one batch per step."""
+    import torch
+
+    from torchrl_saev.return_space import ReturnSpace
+    from torchrl_saev.training.atari_parts import AtariEnvMaker
+
+    env = AtariEnvMaker("Pong", return_space=ReturnSpace())(num_envs=NUM_ACTORS, seed=0)
+    td = env.reset()
+    batches = max(steps // NUM_ACTORS, 1)
+    with torch.no_grad():
+        for _ in range(5):  # warm-up
+            _, td = env.step_and_maybe_reset(env.rand_action(td))
+        start = time.perf_counter()
+        for _ in range(batches):
+            _, td = env.step_and_maybe_reset(env.rand_action(td))
+        elapsed = time.perf_counter() - start
+    env.close()
+    return elapsed / (batches * NUM_ACTORS)
+
+
 def per_step_costs(env_steps: int, updates: int, threads: int) -> dict:
     """Seconds per agent step of each part of the loop, measured alone."""
     import throughput
@@ -136,7 +160,7 @@ def per_step_costs(env_steps: int, updates: int, threads: int) -> dict:
     # the ideal spreads one-thread costs over two cores: a cost measured on two threads
     # would count the parallelism twice
     torch.set_num_threads(threads)
-    t_env = 1.0 / throughput.env_steps_per_s(env_steps)
+    t_env = vector_env_s_per_step(env_steps)
     t_actor = actor_s_per_state(updates)
     learner = throughput.learner_samples_per_s(updates, "tf")
     floor = throughput.floor_samples_per_s(updates)

@@ -10,6 +10,13 @@
 - ``full_loop_vs_floor``: the full loop's agent steps/s over the floor's samples/s
   (each agent step costs one learner sample plus one actor forward).
 
+- with ``--sil DEMO_ROOT``: ``sil_loop_a3c_steps_per_s``, the A3C agent steps/s of
+  A3CTB+SIL with the Pong demonstrations in D and the SIL thread on,
+  ``sil_loop_sample_ratio`` (SIL:A3C samples), ``sil_loop_rounds_per_s``,
+  ``sil_round_s`` (one SIL round alone), ``sil_compute_share`` (the rounds' share of
+  one core) and ``sil_loop_a3c_expected``, the A3C rate the SIL thread's own compute
+  leaves: ``full_loop_steps_per_s * (1 - sil_compute_share)``.
+
 ``--optim-kind`` (``tf`` or ``torch``) is the RMSProp of the learner and the full loop.
 ``--compare-optim N`` measures only the learner and the optimizer step alone, with
 each kind, interleaved N times (the machine may be shared and its load drifts), and
@@ -18,7 +25,7 @@ prints the best of N of each: ``learner_samples_per_s_{tf,torch}``,
 of the 88x88 network's parameters, without the gradient clipping).
 
 Usage: ``python benchmarks/throughput.py [--steps 20000] [--workers 1] [--optim-kind tf]
-[--compare-optim 5]``
+[--compare-optim 5] [--sil ../shared/atari_human_demo]``
 """
 
 from __future__ import annotations
@@ -151,6 +158,37 @@ def _optim_cfg(kind: str, compile_step: bool = True) -> OptimConfig:
     return OptimConfig(kind=kind, eps=1e-4, compile_step=compile_step)  # Pong's eps
 
 
+def _loop_scalars(
+    steps: int, overrides: Sequence[str], names: Sequence[str]
+) -> tuple[dict[str, list[tuple[int, float]]], float]:
+    """Runs ``+exp=pong`` with ``overrides`` for ``steps`` agent steps, testing out of the
+    way; returns the logged ``(step, value)`` rows of each scalar in ``names`` (e.g.
+    ``train/steps_per_s``) and the wall time of the run."""
+    with tempfile.TemporaryDirectory() as tmp:
+        with initialize_config_dir(config_dir=CONF_DIR, version_base=None):
+            cfg = compose(
+                "config",
+                overrides=[
+                    "+exp=pong",
+                    f"run_dir={tmp}",
+                    f"total_steps={steps}",
+                    "eval.at_start=false",
+                    f"eval.interval={10 * steps}",
+                    "eval.steps=100",
+                    *overrides,
+                ],
+            )
+        start = time.perf_counter()
+        run(cfg)
+        elapsed = time.perf_counter() - start
+        scalars = {}
+        for name in names:
+            path = Path(tmp) / "logs" / "train" / "scalars" / f"{name}.csv"
+            with open(path) as f:
+                scalars[name] = [(int(float(row[0])), float(row[1])) for row in csv.reader(f)]
+    return scalars, elapsed
+
+
 def full_loop_windows(
     steps: int,
     workers: int,
@@ -158,38 +196,70 @@ def full_loop_windows(
     log_interval: int = 2000,
     overrides: Sequence[str] = (),
 ) -> tuple[list[tuple[int, float]], float]:
-    """Runs the full loop for ``steps`` agent steps, testing out of the way, with the
-    config ``overrides`` (e.g. ``threads=2``).
+    """Runs the full A3CTB loop for ``steps`` agent steps, testing out of the way, with
+    the config ``overrides``.
 
     Returns the logged ``(step, train/steps_per_s)`` windows, each the rate since the
     previous one (the first includes the actors' start-up), and the wall time of the run.
     """
-    with tempfile.TemporaryDirectory() as tmp:
-        with initialize_config_dir(config_dir=CONF_DIR, version_base=None):
-            cfg = compose(
-                "config",
-                overrides=[
-                    "+exp=pong",
-                    "algo=a3ctb",
-                    "pretrain=none",
-                    f"run_dir={tmp}",
-                    f"total_steps={steps}",
-                    f"collector.num_workers={workers}",
-                    f"optim.kind={optim_kind}",
-                    "eval.at_start=false",
-                    f"eval.interval={10 * steps}",
-                    "eval.steps=100",
-                    f"logger.log_interval={log_interval}",
-                    *overrides,
-                ],
-            )
-        start = time.perf_counter()
-        run(cfg)
-        elapsed = time.perf_counter() - start
-        path = Path(tmp) / "logs" / "train" / "scalars" / "train" / "steps_per_s.csv"
-        with open(path) as f:
-            windows = [(int(float(row[0])), float(row[1])) for row in csv.reader(f)]
-    return windows, elapsed
+    settings = [
+        "algo=a3ctb",
+        "pretrain=none",
+        f"collector.num_workers={workers}",
+        f"optim.kind={optim_kind}",
+        f"logger.log_interval={log_interval}",
+        *overrides,
+    ]
+    scalars, elapsed = _loop_scalars(steps, settings, ["train/steps_per_s"])
+    return scalars["train/steps_per_s"], elapsed
+
+
+def sil_round_s(demo_root: str, rounds: int) -> float:
+    """One SIL round (M = 4 minibatches of 512) alone, on D holding the Pong
+    demonstrations, as the SIL thread runs it (its own copy of the network)."""
+    from torchrl_saev.data import AtariHumanDemos
+    from torchrl_saev.return_space import ReturnSpace
+    from torchrl_saev.training.atari_parts import AtariSetup, build_modules, build_sil
+    from torchrl_saev.training.config import SILConfig
+
+    setup = AtariSetup("Pong", ReturnSpace(), sil=SILConfig(enabled=True, capacity=20_000))
+    modules = build_modules(setup)
+    sil = build_sil(
+        setup, modules, SharedParameters.from_config(modules.network.parameters(), _optim_cfg("tf"))
+    )
+    demos = AtariHumanDemos("Pong", root=demo_root, download=False, episodes=[2])
+    sil.memory.add_demonstrations(demos.data, input_size=88)
+    sil.round()  # warm-up (and compilation of the optimizer step)
+    start = time.perf_counter()
+    for _ in range(rounds):
+        sil.round()
+    return (time.perf_counter() - start) / rounds
+
+
+def sil_loop(steps: int, demo_root: str) -> dict:
+    """A3CTB+SIL, the demonstrations in D (``+exp=pong pretrain=none``): the A3C agent
+    steps/s with the SIL thread on, the SIL:A3C sample ratio and the SIL rounds/s."""
+    names = ["train/steps_per_s", "sil/sample_ratio", "sil/rounds"]
+    overrides = [
+        "pretrain=none",
+        f"demos.root={demo_root}",
+        "demos.download=false",
+        "logger.log_interval=2000",
+    ]
+    scalars, elapsed = _loop_scalars(steps, overrides, names)
+    rates = [rate for _, rate in scalars["train/steps_per_s"]][1:]
+    (first_step, first_rounds), (last_step, last_rounds) = (
+        scalars["sil/rounds"][1],
+        scalars["sil/rounds"][-1],
+    )
+    rate = sum(rates) / len(rates)
+    return {
+        "sil_loop_a3c_steps_per_s": rate,
+        "sil_loop_sample_ratio": scalars["sil/sample_ratio"][-1][1],
+        # rounds per second of training, from the rounds logged between the windows
+        "sil_loop_rounds_per_s": (last_rounds - first_rounds) / ((last_step - first_step) / rate),
+        "sil_loop_wall_s": elapsed,
+    }
 
 
 def full_loop(steps: int, workers: int, optim_kind: str) -> dict:
@@ -212,6 +282,11 @@ def main() -> None:
     parser.add_argument("--updates", type=int, default=100)
     parser.add_argument("--optim-kind", choices=sorted(OPTIMIZERS), default="tf")
     parser.add_argument(
+        "--sil",
+        metavar="DEMO_ROOT",
+        help="also run A3CTB+SIL with the Pong demonstrations of DEMO_ROOT in D",
+    )
+    parser.add_argument(
         "--compare-optim",
         type=int,
         metavar="N",
@@ -231,6 +306,16 @@ def main() -> None:
         "floor_samples_per_s": floor_samples_per_s(args.updates),
     }
     result.update(full_loop(args.steps, args.workers, args.optim_kind))
+    if args.sil:
+        result.update(sil_loop(args.steps, args.sil))
+        result["sil_round_s"] = sil_round_s(args.sil, rounds=5)
+        # the share of the learner process's core the SIL rounds take, measured alone
+        share = result["sil_loop_rounds_per_s"] * result["sil_round_s"]
+        result["sil_compute_share"] = share
+        result["sil_loop_a3c_vs_without"] = (
+            result["sil_loop_a3c_steps_per_s"] / result["full_loop_steps_per_s"]
+        )
+        result["sil_loop_a3c_expected"] = result["full_loop_steps_per_s"] * (1 - share)
     result["full_loop_frames_per_s"] = 4 * result["full_loop_steps_per_s"]
     result["full_loop_vs_floor"] = result["full_loop_steps_per_s"] / result["floor_samples_per_s"]
     print(json.dumps(result, indent=2))
