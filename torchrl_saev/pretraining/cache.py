@@ -3,7 +3,9 @@
 A pre-training is stored as ``<cache_dir>/<game>_<name>_<hash>.pt``, the hash that of
 :meth:`PretrainJob.key` (every setting that decides the weights), so every run with the
 same pre-training configuration reuses it. A cache file is checked before use and
-pre-trained again when it is torn, another configuration's or of other shapes.
+pre-trained again when it is torn, another configuration's or of other shapes; jobs
+sharing the cache claim an entry first (:mod:`~torchrl_saev.pretraining.claim`), so it is
+pre-trained once.
 """
 
 from __future__ import annotations
@@ -21,6 +23,7 @@ import torch
 from torchrl_saev.checkpoint import CheckpointError, load_checkpoint, save_checkpoint
 from torchrl_saev.envs.games import minimal_action_set
 from torchrl_saev.models import make_a3c_modules
+from torchrl_saev.pretraining.claim import claim
 from torchrl_saev.pretraining.config import PretrainJob
 from torchrl_saev.pretraining.loop import pretrain
 
@@ -109,17 +112,21 @@ def run_pretraining(job: PretrainJob) -> Path:
             raise CheckpointError(f"pretrain.checkpoint={path} {problem}")
         return path
     cached = cache_path(job)
-    if cached.is_file():
-        problem = checkpoint_problem(cached, job, check_key=True)
-        if problem is None:
-            log.info("reusing the cached pre-training %s", cached)
-            return cached
-        # save_checkpoint below replaces it atomically, so it stays until a good one exists
-        warnings.warn(f"pre-training cache {cached} {problem}; pre-training again", stacklevel=2)
-    final = load_checkpoint(pretrain(job))
-    # the cache keeps what transfer needs, not the optimizer, RNG and logger of this run
-    for key in ("optimizer", "rng", "logger"):
-        final.pop(key)
-    save_checkpoint(final, cached)
+    # jobs of a sweep that need the same entry: one trains, the others wait and reuse
+    with claim(cached):
+        if cached.is_file():
+            problem = checkpoint_problem(cached, job, check_key=True)
+            if problem is None:
+                log.info("reusing the cached pre-training %s", cached)
+                return cached
+            # save_checkpoint below replaces it atomically: it stays until a good one exists
+            warnings.warn(
+                f"pre-training cache {cached} {problem}; pre-training again", stacklevel=3
+            )
+        final = load_checkpoint(pretrain(job))
+        # the cache keeps what transfer needs, not the optimizer, RNG and logger of this run
+        for key in ("optimizer", "rng", "logger"):
+            final.pop(key)
+        save_checkpoint(final, cached)
     log.info("pre-trained checkpoint cached at %s", cached)
     return cached
