@@ -168,6 +168,8 @@ def test_a_zero_eval_interval_fails_before_pretraining(tmp_path):
     assert not (tmp_path / "cache").exists() and not (tmp_path / "memmap").exists()
     assert not (tmp_path / "run" / "pretrain").exists()
     assert not (tmp_path / "run" / "checkpoints").exists()
+    # the failure is recorded for `report --status`
+    assert "eval.interval=0" in (tmp_path / "run" / "failed.txt").read_text()
 
 
 def test_negative_total_steps_fail_with_a_message(tmp_path):

@@ -5,6 +5,9 @@ line per method: mean over seeds, band of one std; one panel per game) into ``cu
 (every method) and ``fig1_baselines.png``, ``fig2_pretrain_all.png``,
 ``fig3_pretrain_no_fc.png`` (the paper's figures whose methods are present), ``.svg`` too
 with ``--svg``, and writes ``results.md`` comparing the methods at equal step budgets.
+
+``--status`` lists where each job of a sweep stands instead
+(:mod:`torchrl_saev.reporting.status`).
 """
 
 from __future__ import annotations
@@ -25,6 +28,7 @@ from torchrl_saev.reporting import (
     save_figure,
     summarise_runs,
 )
+from torchrl_saev.reporting.status import format_status, sweep_status
 
 _SUFFIXES = {"k": 1e3, "m": 1e6, "g": 1e9}
 
@@ -87,11 +91,23 @@ def _parser() -> argparse.ArgumentParser:
     )
     parser.add_argument("--threshold", type=float, default=None, help="score to reach")
     parser.add_argument("--svg", action="store_true", help="also write curves.svg")
+    parser.add_argument(
+        "--status",
+        action="store_true",
+        help="instead: list each job (game, method, seed, steps, last score, state, ETA)",
+    )
     return parser
 
 
 def main(argv: Sequence[str] | None = None) -> int:
     args = _parser().parse_args(argv)
+    if args.status:
+        try:
+            print(format_status(sweep_status(args.paths)))
+        except ReportError as err:
+            print(f"report: error: {err}", file=sys.stderr)
+            return 2
+        return 0
     try:
         outputs = build_report(args.paths, args.out, args.steps, args.threshold, args.svg)
     except ReportError as err:

@@ -8,6 +8,7 @@
 ``<run_dir>/logs/``                  TorchRL logger output, CSV or TensorBoard (``logger.dir``)
 ``<run_dir>/pretrain/last.pt``       the resumable pre-training checkpoint
 ``<run_dir>/resume_history.yaml``    the settings each resume changed
+``<run_dir>/failed.txt``             the traceback of the error that stopped the run
 """
 
 from __future__ import annotations
@@ -73,6 +74,14 @@ class RunDir:
     @property
     def resume_history(self) -> Path:
         return self.path / "resume_history.yaml"
+
+    @property
+    def failure(self) -> Path:
+        """``failed.txt``: the traceback of the error that stopped the run."""
+        return self.path / "failed.txt"
+
+    def record_failure(self, text: str) -> None:
+        atomic_write(self.failure, lambda f: f.write(text.encode()))
 
     def is_run(self) -> bool:
         """Whether this directory holds a training run (its config and scores)."""

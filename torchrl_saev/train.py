@@ -11,6 +11,7 @@ Examples::
 from __future__ import annotations
 
 import logging
+import traceback
 from pathlib import Path
 
 import hydra
@@ -195,7 +196,17 @@ def run(cfg: DictConfig):
 def main(cfg: DictConfig) -> None:
     if cfg.resume:
         cfg = resume_train_config(cfg, list(HydraConfig.get().overrides.task))
-    score = run(cfg)
+    run_dir = RunDir(cfg.run_dir)
+    run_dir.failure.unlink(missing_ok=True)  # this start is the run's state now
+    try:
+        score = run(cfg)
+    except Exception:
+        # `report --status` tells a failed job from a running or killed one by it
+        try:
+            run_dir.record_failure(traceback.format_exc())
+        except OSError as err:  # e.g. the unwritable run_dir the error is about
+            log.warning("could not write %s: %s", run_dir.failure, err)
+        raise
     if score is not None:
         log.info("final testing score %.1f over %d games", score.score, score.games)
 

@@ -63,9 +63,7 @@ def _sampler_state(sampler: PrioritizedSampler) -> dict[str, Any]:
     return state
 
 
-def read_priorities(
-    sampler: PrioritizedSampler, n: int
-) -> tuple[torch.Tensor, tuple[Any, Any]]:
+def read_priorities(sampler: PrioritizedSampler, n: int) -> tuple[torch.Tensor, tuple[Any, Any]]:
     """Tree values ``(p + eps) ** alpha`` of slots ``[0, n)`` and the ``(max, index)`` priority.
 
     The trees cannot be read back through ``update_priority`` (it only writes), and

@@ -1,0 +1,150 @@
+"""Where each job of a sweep stands: ``python -m torchrl_saev.report --status <sweep dir>``.
+
+A job is a run directory (its ``config.yaml``). Its state:
+
+- ``finished``: a testing score at ``total_steps`` or later is in ``scores.csv``;
+- ``failed``: the run stopped on an error (``torchrl_saev.train`` wrote ``failed.txt``
+  with the traceback; a resume that starts removes it);
+- ``stale``: no checkpoint for longer than a testing interval takes at the job's last
+  logged speed (with a margin): killed, preempted or hung;
+- ``running``: otherwise (``starting`` before its first logged training window).
+
+Steps done and steps/s come from the training log (TorchRL's CSV logger under
+``logs/``), the last testing score from ``scores.csv``; nothing is loaded from the
+checkpoints, so a sweep of many runs is read in a moment.
+"""
+
+from __future__ import annotations
+
+import csv
+import math
+import time
+from collections.abc import Iterable
+from dataclasses import dataclass
+from pathlib import Path
+
+from omegaconf import OmegaConf
+
+from torchrl_saev.reporting.runs import ReportError, format_steps, read_config, read_scores
+from torchrl_saev.run_dir import RunDir
+
+#: a checkpoint may be this many testing intervals late before the job counts as stale
+STALE_MARGIN = 2.0
+
+
+@dataclass(frozen=True)
+class JobStatus:
+    """One job: what it is, how far it got, and its state (see the module docstring)."""
+
+    path: Path
+    game: str
+    method: str
+    seed: int
+    step: int
+    total_steps: int
+    last_score: float | None
+    steps_per_s: float | None
+    state: str
+    eta_s: float | None
+
+
+def _last_row(path: Path) -> tuple[int, float] | None:
+    """The last complete ``step,value`` row of a TorchRL CSV scalar file."""
+    if not path.is_file():
+        return None
+    last = None
+    with open(path, newline="") as f:
+        for row in csv.reader(f):
+            try:
+                last = (int(float(row[0])), float(row[1]))
+            except (ValueError, IndexError):  # a row a kill cut short
+                continue
+    return last
+
+
+def _logger_dir(run: RunDir, config) -> Path:
+    configured = OmegaConf.select(config, "logger.dir", default=None)
+    return Path(configured) if configured else run.logs
+
+
+def job_status(run: RunDir, now: float | None = None) -> JobStatus:
+    """The status of the job in ``run`` at time ``now`` (default: now)."""
+    now = time.time() if now is None else now
+    game, seed, method = read_config(run.config)
+    config = OmegaConf.load(run.config)
+    total = int(OmegaConf.select(config, "total_steps"))
+    interval = int(OmegaConf.select(config, "eval.interval"))
+    steps, scores = read_scores(run.scores) if run.scores.is_file() else ([], [])
+    speed = _last_row(_logger_dir(run, config) / "train" / "scalars" / "train" / "steps_per_s.csv")
+    step = max([int(s) for s in steps] + ([speed[0]] if speed else []) + [0])
+    rate = speed[1] if speed else None
+    if len(steps) and steps[-1] >= total:
+        state = "finished"
+    elif run.failure.is_file():
+        state = "failed"
+    elif rate is None:
+        state = "starting"
+    else:
+        saved = run.checkpoint.stat().st_mtime if run.checkpoint.is_file() else None
+        allowed = STALE_MARGIN * interval / max(rate, 1e-9)
+        state = "stale" if saved is not None and now - saved > allowed else "running"
+    eta = (total - step) / rate if state == "running" and rate else None
+    return JobStatus(
+        path=run.path,
+        game=game,
+        method=method,
+        seed=seed,
+        step=step,
+        total_steps=total,
+        last_score=float(scores[-1]) if len(scores) else None,
+        steps_per_s=rate,
+        state=state,
+        eta_s=eta,
+    )
+
+
+def sweep_status(paths: Iterable[str | Path], now: float | None = None) -> list[JobStatus]:
+    """Every job under ``paths`` (directories holding a ``config.yaml`` of a run)."""
+    jobs = []
+    for root in map(Path, paths):
+        if not root.is_dir():
+            raise ReportError(f"{root}: not a directory")
+        found = [RunDir(p.parent) for p in sorted(root.rglob(RunDir.CONFIG))]
+        found = [run for run in found if ".hydra" not in run.path.parts]
+        if not found:
+            raise ReportError(f"{root}: no jobs found (no directory with {RunDir.CONFIG})")
+        jobs += [job_status(run, now) for run in found]
+    return jobs
+
+
+def _duration(seconds: float | None) -> str:
+    if seconds is None or not math.isfinite(seconds):
+        return "-"
+    hours, minutes = divmod(int(seconds) // 60, 60)
+    return f"{hours}h{minutes:02d}m"
+
+
+def format_status(jobs: list[JobStatus]) -> str:
+    """A plain-text table, one line per job, and a count per state."""
+    rows = [("job", "game", "method", "seed", "steps", "score", "steps/s", "state", "eta")]
+    for job in jobs:
+        rows.append(
+            (
+                job.path.name,
+                job.game,
+                job.method,
+                str(job.seed),
+                f"{format_steps(job.step)}/{format_steps(job.total_steps)}",
+                "-" if job.last_score is None else f"{job.last_score:.1f}",
+                "-" if job.steps_per_s is None else f"{job.steps_per_s:.0f}",
+                job.state,
+                _duration(job.eta_s),
+            )
+        )
+    widths = [max(len(row[i]) for row in rows) for i in range(len(rows[0]))]
+    lines = ["  ".join(cell.ljust(w) for cell, w in zip(row, widths, strict=True)) for row in rows]
+    counts: dict[str, int] = {}
+    for job in jobs:
+        counts[job.state] = counts.get(job.state, 0) + 1
+    lines.append(", ".join(f"{n} {state}" for state, n in sorted(counts.items())))
+    return "\n".join(line.rstrip() for line in lines)
