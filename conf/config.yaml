@@ -11,7 +11,8 @@ game: Pong
 seed: 0
 total_steps: 50_000_000     # agent steps (4 frames each), the paper's x-axis
 device: cpu                 # learner device; "cuda" when available
-resume: null                # a run directory to continue from
+resume: null                # a run directory to continue from; auto: run_dir's own checkpoint
+                            # if it has one (a requeued or relaunched sweep job), else start
 run_dir: ${hydra:runtime.output_dir}
 
 env:

@@ -103,3 +103,27 @@ def test_a_run_killed_at_random_moments_resumes_to_its_target(tmp_path):
     memory = SILMemory(capacity=5000, frame_stack=cfg["env"]["frame_stack"])
     memory.load(checkpoints / "memory")
     assert len(memory) >= 256
+
+
+@pytest.mark.slow
+def test_the_same_command_with_resume_auto_continues_a_killed_run(tmp_path):
+    """As a requeued or relaunched sweep job: the command is the same each time."""
+    run_dir = tmp_path / "run"
+    command = [
+        "+exp=smoke",
+        f"run_dir={run_dir}",
+        "resume=auto",
+        "total_steps=1600",
+        "eval.interval=400",
+        "eval.steps=100",
+        "logger.log_interval=100",
+    ]
+    checkpoint = run_dir / "checkpoints" / "last.pt"
+    kill_when(start(run_dir, *command), checkpoint.exists)  # killed after its first checkpoint
+    killed_at = load_checkpoint(checkpoint)["step"]
+    assert 400 <= killed_at < 1600
+    train(*command, cwd=tmp_path)
+    assert [int(r["step"]) for r in scores(run_dir)] == [400, 800, 1200, 1600]
+    assert load_checkpoint(checkpoint)["step"] == 1600
+    logged = scalar_steps(run_dir / "logs" / "train" / "scalars" / "train" / "lr.csv")
+    assert logged == sorted(set(logged))  # no step counted twice

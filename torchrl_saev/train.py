@@ -192,8 +192,25 @@ def run(cfg: DictConfig):
     return trainer.train()
 
 
+def resolve_auto_resume(cfg: DictConfig) -> DictConfig:
+    """``resume=auto``: continue ``run_dir`` when it holds a checkpoint, else start there.
+
+    The same command started again (a SLURM requeue after preemption or a time limit, or
+    a relaunch after a kill) then continues each job from its last checkpoint, provided
+    the job's run directory is the same each time (``hydra.sweep.dir`` fixed)."""
+    if cfg.resume != "auto":
+        return cfg
+    cfg = cfg.copy()
+    found = RunDir(cfg.run_dir).checkpoint.is_file()
+    with open_dict(cfg):
+        cfg.resume = str(cfg.run_dir) if found else None
+    log.info("resume=auto: %s %s", "continuing" if found else "starting", cfg.run_dir)
+    return cfg
+
+
 @hydra.main(config_path="../conf", config_name="config", version_base=None)
 def main(cfg: DictConfig) -> None:
+    cfg = resolve_auto_resume(cfg)
     if cfg.resume:
         cfg = resume_train_config(cfg, list(HydraConfig.get().overrides.task))
     run_dir = RunDir(cfg.run_dir)
