@@ -11,6 +11,7 @@ Examples::
 from __future__ import annotations
 
 import logging
+import sys
 import traceback
 from pathlib import Path
 
@@ -21,6 +22,7 @@ from omegaconf import DictConfig, OmegaConf, open_dict
 
 from torchrl_saev.checkpoint import load_checkpoint
 from torchrl_saev.envs import resolve_game
+from torchrl_saev.launchers import launcher_problem
 from torchrl_saev.pretrain import pretrain_job, return_space
 from torchrl_saev.reporting.curves import plot_run_scores
 from torchrl_saev.return_space import ReturnSpace
@@ -229,4 +231,7 @@ def main(cfg: DictConfig) -> None:
 
 
 if __name__ == "__main__":
+    problem = launcher_problem(sys.argv[1:])
+    if problem:
+        sys.exit(f"torchrl_saev.train: {problem}")
     main()

@@ -12,3 +12,6 @@ hydra:
       # because a3c/a3ctb have no SIL options to override
       ++algo.sil.load_demos: "false"
       seed: 0,1,2
+# a requeued (SLURM) or relaunched job continues from its own checkpoint; a fresh sweep
+# directory has none, so a new sweep starts from scratch
+resume: auto

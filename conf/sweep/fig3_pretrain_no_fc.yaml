@@ -15,3 +15,6 @@ hydra:
       pretrain: sl,sl_v,sl_v_ae,ae
       transfer: no_fc
       seed: 0,1,2
+# a requeued (SLURM) or relaunched job continues from its own checkpoint; a fresh sweep
+# directory has none, so a new sweep starts from scratch
+resume: auto
