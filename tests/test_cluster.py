@@ -95,7 +95,7 @@ def test_the_smoke_sweep_runs_through_submitit_two_jobs_at_a_time(tmp_path):
 def test_two_smoke_jobs_on_a_local_ray_cluster(tmp_path):
     proc = sweep(
         tmp_path,
-        "hydra/launcher=ray",
+        "hydra/launcher=ray_cluster",
         "+hydra.launcher.ray.init.num_cpus=2",
         "hydra.launcher.ray.remote.num_cpus=1",
         "algo=a3c,a3ctb",

@@ -5,11 +5,17 @@ from __future__ import annotations
 import importlib.util
 from collections.abc import Sequence
 
-#: launcher preset -> (the Hydra plugin's module, the extra of pyproject.toml installing it)
+_SUBMITIT = ("hydra_plugins.hydra_submitit_launcher", "slurm")
+_RAY = ("hydra_plugins.hydra_ray_launcher", "ray")
+#: launcher (our presets and the plugins' own) -> (the Hydra plugin's module, the extra
+#: of pyproject.toml installing it)
 LAUNCHERS = {
-    "slurm": ("hydra_plugins.hydra_submitit_launcher", "slurm"),
-    "local": ("hydra_plugins.hydra_submitit_launcher", "slurm"),
-    "ray": ("hydra_plugins.hydra_ray_launcher", "ray"),
+    "slurm": _SUBMITIT,
+    "local": _SUBMITIT,
+    "submitit_slurm": _SUBMITIT,
+    "submitit_local": _SUBMITIT,
+    "ray_cluster": _RAY,
+    "ray": _RAY,
 }
 
 

@@ -1,6 +1,6 @@
-# Ray (pip install -e '.[ray]') on a running cluster (`ray start --head` on the head node,
+# Ray (pip install -e '.[ray]'; named apart from the plugin's own `ray`, which it extends) on a running cluster (`ray start --head` on the head node,
 # `ray start --address=<head>:6379` on the others), or a local one when address is null:
-#   python -m torchrl_saev.train -m +exp=pong +sweep=fig1_baselines hydra/launcher=ray \
+#   python -m torchrl_saev.train -m +exp=pong +sweep=fig1_baselines hydra/launcher=ray_cluster \
 #     hydra.launcher.ray.init.address=auto
 defaults:
   - ray
