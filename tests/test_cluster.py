@@ -8,8 +8,10 @@ import importlib.util
 import os
 import subprocess
 import sys
+import time
 from pathlib import Path
 
+import psutil
 import pytest
 
 from torchrl_saev import launchers
@@ -104,3 +106,53 @@ def test_two_smoke_jobs_on_a_local_ray_cluster(tmp_path):
     jobs = sweep_status([tmp_path / "sweep"])
     assert sorted(job.method for job in jobs) == ["A3C", "A3CTB"]
     assert {job.state for job in jobs} == {"finished"}
+
+
+@pytest.mark.slow
+@pytest.mark.skipif(
+    importlib.util.find_spec("hydra_plugins.hydra_submitit_launcher") is None,
+    reason="hydra-submitit-launcher is not installed: pip install -e '.[slurm]'",
+)
+def test_a_preempted_job_is_requeued_and_continues_from_its_checkpoint(tmp_path):
+    """submitit's preemption signal, as SLURM sends it: the launcher requeues the job and
+    resume=auto continues it in its own run directory."""
+    from submitit.local.local import LocalJobEnvironment
+
+    env = dict(os.environ, PYTHONPATH=str(REPO), TORCHRL_SAEV_CACHE=str(tmp_path / "cache"))
+    sweep_dir = tmp_path / "sweep"
+    cmd = [
+        sys.executable,
+        "-m",
+        "torchrl_saev.train",
+        "-m",
+        "+sweep=fig1_baselines",
+        *SMOKE,
+        "algo=a3ctb",
+        "total_steps=1600",
+        "logger.log_interval=100",
+        f"hydra.sweep.dir={sweep_dir}",
+        "hydra/launcher=local",
+    ]
+    proc = subprocess.Popen(
+        cmd, cwd=tmp_path, env=env, stdout=subprocess.PIPE, stderr=subprocess.PIPE
+    )
+    run_dir = sweep_dir / "0_Pong_a3ctb_none_all_s0"
+    deadline = time.time() + 600
+    while not (run_dir / "checkpoints" / "last.pt").exists():
+        assert proc.poll() is None and time.time() < deadline, proc.stderr.read()[-3000:]
+        time.sleep(0.2)
+    # the local executor's job id is its controller's process id; the job runs in the
+    # controller's child, which is where SLURM's signal lands
+    (job_folder,) = [p for p in (sweep_dir / ".submitit").iterdir() if p.name.isdigit()]
+    (task,) = psutil.Process(int(job_folder.name)).children()
+    task.send_signal(LocalJobEnvironment._usr_sig())
+    _, err = proc.communicate(timeout=900)
+    assert proc.returncode == 0, err[-4000:]
+    assert score_steps(run_dir) == [400, 800, 1200, 1600]
+    log = "".join(p.read_text() for p in (sweep_dir / ".submitit").rglob("*_log.*"))
+    assert "resume=auto: continuing" in log
+    logged = [
+        int(float(line.split(",")[0]))
+        for line in (run_dir / "logs/train/scalars/train/lr.csv").read_text().splitlines()
+    ]
+    assert logged == sorted(set(logged))  # no step counted twice
