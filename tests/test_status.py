@@ -12,11 +12,11 @@ from torchrl_saev.report import main as report_main
 from torchrl_saev.reporting.status import format_status, sweep_status
 from torchrl_saev.run_dir import RunDir
 
-NOW = time.time()
 
-
-def job(root, name, *, scores=(), speed=None, saved_ago=None, failed=False, seed=0):
-    """A run directory as the trainer leaves it; ``speed`` = (step, steps/s) logged last."""
+def job(root, name, *, scores=(), speed=None, saved_ago=None, failed=False, seed=0, now=None):
+    """A run directory as the trainer leaves it; ``speed`` = (step, steps/s) logged last,
+    its checkpoint written ``saved_ago`` seconds before ``now`` (default: now)."""
+    now = time.time() if now is None else now
     run = RunDir(root / name)
     run.path.mkdir(parents=True)
     config = {
@@ -41,20 +41,43 @@ def job(root, name, *, scores=(), speed=None, saved_ago=None, failed=False, seed
     if saved_ago is not None:
         run.checkpoint.parent.mkdir(parents=True)
         run.checkpoint.write_bytes(b"checkpoint")
-        os.utime(run.checkpoint, (NOW - saved_ago, NOW - saved_ago))
+        os.utime(run.checkpoint, (now - saved_ago, now - saved_ago))
     if failed:
         run.record_failure("Traceback (most recent call last): ...")
     return run
 
 
 def test_each_state_steps_score_and_eta(tmp_path):
-    job(tmp_path, "0_done", scores=[(0, -21.0), (1000, -15.0)], speed=(960, 50.0), saved_ago=5e5)
-    job(tmp_path, "1_running", scores=[(0, -21.0), (400, -20.0)], speed=(500, 50.0), saved_ago=3)
+    now = time.time()
+    job(
+        tmp_path,
+        "0_done",
+        scores=[(0, -21.0), (1000, -15.0)],
+        speed=(960, 50.0),
+        saved_ago=5e5,
+        now=now,
+    )
+    job(
+        tmp_path,
+        "1_running",
+        scores=[(0, -21.0), (400, -20.0)],
+        speed=(500, 50.0),
+        saved_ago=3,
+        now=now,
+    )
     # two intervals of 200 steps at 50 steps/s is 8 s: a checkpoint 60 s old is late
-    job(tmp_path, "2_stale", scores=[(0, -21.0)], speed=(300, 50.0), saved_ago=60, seed=1)
-    job(tmp_path, "3_failed", scores=[(0, -21.0)], speed=(300, 50.0), saved_ago=60, failed=True)
+    job(tmp_path, "2_stale", scores=[(0, -21.0)], speed=(300, 50.0), saved_ago=60, seed=1, now=now)
+    job(
+        tmp_path,
+        "3_failed",
+        scores=[(0, -21.0)],
+        speed=(300, 50.0),
+        saved_ago=60,
+        failed=True,
+        now=now,
+    )
     job(tmp_path, "4_starting")
-    jobs = {j.path.name: j for j in sweep_status([tmp_path], now=NOW)}
+    jobs = {j.path.name: j for j in sweep_status([tmp_path], now=now)}
     assert sorted(jobs) == ["0_done", "1_running", "2_stale", "3_failed", "4_starting"]
     assert {name: j.state for name, j in jobs.items()} == {
         "0_done": "finished",

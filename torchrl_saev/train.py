@@ -212,12 +212,12 @@ def resolve_auto_resume(cfg: DictConfig) -> DictConfig:
 
 @hydra.main(config_path="../conf", config_name="config", version_base=None)
 def main(cfg: DictConfig) -> None:
-    cfg = resolve_auto_resume(cfg)
-    if cfg.resume:
-        cfg = resume_train_config(cfg, list(HydraConfig.get().overrides.task))
-    run_dir = RunDir(cfg.run_dir)
+    run_dir = RunDir(cfg.resume if cfg.resume not in (None, "auto") else cfg.run_dir)
     run_dir.failure.unlink(missing_ok=True)  # this start is the run's state now
     try:
+        cfg = resolve_auto_resume(cfg)
+        if cfg.resume:
+            cfg = resume_train_config(cfg, list(HydraConfig.get().overrides.task))
         score = run(cfg)
     except Exception:
         # `report --status` tells a failed job from a running or killed one by it
