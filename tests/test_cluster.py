@@ -51,18 +51,15 @@ def test_the_train_command_stops_with_that_message(tmp_path):
     )
 
 
-def sweep(tmp_path, *launcher: str) -> subprocess.CompletedProcess:
+def sweep_command(tmp_path, *overrides: str) -> tuple[list[str], dict[str, str]]:
+    """The smoke sweep of fig1_baselines into ``<tmp_path>/sweep``, and its environment."""
     env = dict(os.environ, PYTHONPATH=str(REPO), TORCHRL_SAEV_CACHE=str(tmp_path / "cache"))
-    cmd = [
-        sys.executable,
-        "-m",
-        "torchrl_saev.train",
-        "-m",
-        "+sweep=fig1_baselines",
-        *SMOKE,
-        f"hydra.sweep.dir={tmp_path / 'sweep'}",
-        *launcher,
-    ]
+    cmd = [sys.executable, "-m", "torchrl_saev.train", "-m", "+sweep=fig1_baselines", *SMOKE]
+    return [*cmd, f"hydra.sweep.dir={tmp_path / 'sweep'}", *overrides], env
+
+
+def sweep(tmp_path, *overrides: str) -> subprocess.CompletedProcess:
+    cmd, env = sweep_command(tmp_path, *overrides)
     return subprocess.run(cmd, cwd=tmp_path, env=env, capture_output=True, text=True, timeout=900)
 
 
@@ -118,21 +115,9 @@ def test_a_preempted_job_is_requeued_and_continues_from_its_checkpoint(tmp_path)
     resume=auto continues it in its own run directory."""
     from submitit.local.local import LocalJobEnvironment
 
-    env = dict(os.environ, PYTHONPATH=str(REPO), TORCHRL_SAEV_CACHE=str(tmp_path / "cache"))
     sweep_dir = tmp_path / "sweep"
-    cmd = [
-        sys.executable,
-        "-m",
-        "torchrl_saev.train",
-        "-m",
-        "+sweep=fig1_baselines",
-        *SMOKE,
-        "algo=a3ctb",
-        "total_steps=1600",
-        "logger.log_interval=100",
-        f"hydra.sweep.dir={sweep_dir}",
-        "hydra/launcher=local",
-    ]
+    overrides = ["algo=a3ctb", "total_steps=1600", "logger.log_interval=100"]
+    cmd, env = sweep_command(tmp_path, *overrides, "hydra/launcher=local")
     proc = subprocess.Popen(
         cmd, cwd=tmp_path, env=env, stdout=subprocess.PIPE, stderr=subprocess.PIPE
     )
