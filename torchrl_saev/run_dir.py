@@ -88,11 +88,13 @@ class RunDir:
         return self.config.is_file() and self.scores.is_file()
 
     @classmethod
-    def find(cls, root: str | os.PathLike) -> Iterator[RunDir]:
-        """Every run directory under ``root`` (``root`` itself included), sorted."""
-        for scores in sorted(Path(root).rglob(cls.SCORES)):
-            run = cls(scores.parent)
-            if run.config.is_file():
+    def find(cls, root: str | os.PathLike, *, scored: bool = True) -> Iterator[RunDir]:
+        """Every run directory under ``root`` (``root`` itself included), sorted: those with
+        a ``config.yaml`` and, when ``scored``, a ``scores.csv``. Hydra's own copy of the
+        config (``.hydra/config.yaml``) is not a run."""
+        for config in sorted(Path(root).rglob(cls.CONFIG)):
+            run = cls(config.parent)
+            if ".hydra" not in run.path.parts and (run.scores.is_file() or not scored):
                 yield run
 
     def write_config(self, config: Mapping[str, Any]) -> None:

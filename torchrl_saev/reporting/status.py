@@ -109,8 +109,7 @@ def sweep_status(paths: Iterable[str | Path], now: float | None = None) -> list[
     for root in map(Path, paths):
         if not root.is_dir():
             raise ReportError(f"{root}: not a directory")
-        found = [RunDir(p.parent) for p in sorted(root.rglob(RunDir.CONFIG))]
-        found = [run for run in found if ".hydra" not in run.path.parts]
+        found = list(RunDir.find(root, scored=False))
         if not found:
             raise ReportError(f"{root}: no jobs found (no directory with {RunDir.CONFIG})")
         jobs += [job_status(run, now) for run in found]
