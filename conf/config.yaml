@@ -43,7 +43,11 @@ optim:
   eps: ${saev.per_game:${game},optim.eps,1.0e-5}  # 1e-5, Pong's 1e-4 (torchrl_saev/game_settings.py)
   momentum: 0.0
   max_grad_norm: 0.5
-  anneal_lr: true           # linearly to 0 over total_steps
+  anneal_lr: true           # linearly to 0 over anneal_steps
+  anneal_steps: null        # null: total_steps (the authors' run length). A short study that is
+                            # the prefix of a paper run sets 50_000_000: the paper's lr at every
+                            # step. Fixed when the run starts: a resume with another
+                            # total_steps keeps it
   compile_step: true        # fuse the RMSProp update with torch.compile (CPU; eager fallback)
 
 eval:

@@ -81,6 +81,11 @@ def test_method_label_follows_the_papers_names() -> None:
     assert method_label("A3CTB+SIL", "sl_v", "[SL+V]", "no_fc") == "[SL+V] no fc"
     assert method_label("A3CTB+SIL", "sl_v_ae", "[SL+V+AE]", "no_fc") == "[SL+V+AE] no fc"
     assert method_label("A3CTB+SIL", "ae", "[AE]", "no_fc") == "[AE]"
+    # what the evidence study adds to the paper's methods
+    assert method_label("A3CTB+SIL", "none", None, "all", True) == "A3CTB+SIL, demos in D"
+    assert method_label("A3CTB+SIL", "none", None, "all", False) == "A3CTB+SIL"
+    assert method_label("A3CTB+SIL", "sl_v", "[SL+V]", "all", True) == "[SL+V]"
+    assert method_label("A3CTB+SIL", "sl_v", "[SL+V]", "all", False) == "[SL+V], D empty"
     with pytest.raises(ReportError, match="pretrain.label"):
         method_label("A3CTB+SIL", "sl", None, "all")
 

@@ -1,8 +1,13 @@
 """torchrl_saev: pre-training A3C on non-expert human demonstrations, built on TorchRL."""
 
+from importlib.metadata import PackageNotFoundError, version
+
 import torchrl_saev.game_settings  # noqa: F401  (registers the configs' saev.per_game resolver)
 from torchrl_saev.optim import RMSpropTF
 
 __all__ = ["RMSpropTF", "__version__"]
 
-__version__ = "0.1.0"
+try:
+    __version__ = version("torchrl_saev")
+except PackageNotFoundError:  # imported from a source tree that was never installed
+    __version__ = "0+unknown"

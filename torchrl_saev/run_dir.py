@@ -9,6 +9,7 @@
 ``<run_dir>/pretrain/last.pt``       the resumable pre-training checkpoint
 ``<run_dir>/resume_history.yaml``    the settings each resume changed
 ``<run_dir>/failed.txt``             the traceback of the error that stopped the run
+``<run_dir>/provenance.yaml``        each start's command, commit, machine and versions
 """
 
 from __future__ import annotations
@@ -79,6 +80,11 @@ class RunDir:
     def failure(self) -> Path:
         """``failed.txt``: the traceback of the error that stopped the run."""
         return self.path / "failed.txt"
+
+    @property
+    def provenance(self) -> Path:
+        """``provenance.yaml``: one entry per start (:mod:`torchrl_saev.provenance`)."""
+        return self.path / "provenance.yaml"
 
     def record_failure(self, text: str) -> None:
         atomic_write(self.failure, lambda f: f.write(text.encode()))

@@ -199,6 +199,8 @@ def check_settings(cfg: DictConfig) -> None:
     _number(problems, cfg, "optim.eps", lambda v: v > 0, "must be > 0", integer=False)
     _number(problems, cfg, "optim.alpha", lambda v: 0 <= v < 1, "must be in [0, 1)", integer=False)
     _number(problems, cfg, "optim.momentum", lambda v: v >= 0, "must be >= 0", integer=False)
+    if OmegaConf.select(cfg, "optim.anneal_steps") is not None:
+        _positive_int(problems, cfg, "optim.anneal_steps", "agent steps to anneal lr over, or null")
     if cfg.transfer.mode not in TRANSFER_LAYERS:
         problems.append(
             f"transfer.mode={cfg.transfer.mode}: expected {' or '.join(TRANSFER_LAYERS)}"

@@ -24,6 +24,7 @@ from torchrl_saev.checkpoint import load_checkpoint
 from torchrl_saev.envs import resolve_game
 from torchrl_saev.launchers import launcher_problem
 from torchrl_saev.pretrain import pretrain_job, return_space
+from torchrl_saev.provenance import record_start
 from torchrl_saev.reporting.curves import plot_run_scores
 from torchrl_saev.return_space import ReturnSpace
 from torchrl_saev.run_dir import RunDir
@@ -170,6 +171,7 @@ def run(cfg: DictConfig):
     Raises :class:`~torchrl_saev.settings.SettingsError` before any work if a setting
     cannot work."""
     check_settings(cfg)
+    record_start(RunDir(cfg.run_dir).provenance)
     from torchrl_saev.training.atari_parts import build_modules, build_parts
     from torchrl_saev.training.shared_parameters import SharedParameters
     from torchrl_saev.training.trainer import Trainer

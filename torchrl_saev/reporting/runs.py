@@ -27,6 +27,8 @@ METHOD_ORDER = (
     "A3CTB",
     "A3C+SIL",
     "A3CTB+SIL",
+    "A3C+SIL, demos in D",
+    "A3CTB+SIL, demos in D",
     "[SL]",
     "[SL+V]",
     "[SL+V+AE]",
@@ -58,21 +60,29 @@ class Run:
 
 
 def method_label(
-    algo_label: str, pretrain_name: str, pretrain_label: str | None, transfer_name: str
+    algo_label: str,
+    pretrain_name: str,
+    pretrain_label: str | None,
+    transfer_name: str,
+    demos_in_memory: bool | None = None,
 ) -> str:
     """The paper's name of a method.
 
     Without pre-training it is the algorithm (``"A3CTB+SIL"``); with pre-training it is the
     pre-training label, plus ``" no fc"`` when fc2/fc3 are not transferred (``"[SL] no fc"``).
     ``[AE]`` never trains fc2/fc3, so the paper names it without ``" no fc"``.
+    ``demos_in_memory`` (``None``: no SIL memory) marks what differs from the paper: the
+    demonstrations in D without pre-training (``", demos in D"``), or a pre-trained run
+    whose D starts empty (``", D empty"``).
     """
     if pretrain_name == "none":
-        return algo_label
+        return f"{algo_label}, demos in D" if demos_in_memory else algo_label
     if not pretrain_label:
         raise ReportError(f"pre-training {pretrain_name!r} has no label (pretrain.label)")
+    label = pretrain_label
     if transfer_name == "no_fc" and pretrain_name != "ae":
-        return f"{pretrain_label} no fc"
-    return pretrain_label
+        label = f"{pretrain_label} no fc"
+    return f"{label}, D empty" if demos_in_memory is False else label
 
 
 def method_sort_key(method: str) -> tuple[int, str]:
@@ -121,8 +131,15 @@ def read_config(path: Path) -> tuple[str, int, str]:
         pretrain_name=pretrain_name,
         pretrain_label=_select(config, "pretrain.label", path, required=False),
         transfer_name=str(_select(config, "transfer.name", path, required=False) or "all"),
+        demos_in_memory=_demos_in_memory(config),
     )
     return game, seed, label
+
+
+def _demos_in_memory(config) -> bool | None:
+    if not OmegaConf.select(config, "algo.sil.enabled", default=False):
+        return None
+    return bool(OmegaConf.select(config, "algo.sil.load_demos", default=False))
 
 
 def _number(text: str, path: Path, line: int, column: str) -> float:

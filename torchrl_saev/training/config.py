@@ -54,7 +54,9 @@ class LoggerConfig:
 
 @dataclass(frozen=True)
 class OptimConfig:
-    """``optim.*``: the shared RMSProp (``kind`` tf or torch) and its clipping."""
+    """``optim.*``: the shared RMSProp (``kind`` tf or torch), its clipping and the
+    learning rate's linear annealing to 0 over ``anneal_steps`` agent steps (``None``:
+    over the run's ``total_steps``, as the authors' code anneals over its run length)."""
 
     kind: str = "tf"
     lr: float = 7.0e-4
@@ -63,6 +65,7 @@ class OptimConfig:
     momentum: float = 0.0
     max_grad_norm: float | None = 0.5
     anneal_lr: bool = True
+    anneal_steps: int | None = None
     compile_step: bool = True
 
 

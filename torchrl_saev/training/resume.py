@@ -37,6 +37,9 @@ RUN_DEFINING = (
     "pretrain",
     "transfer",
     "optim.kind",
+    # the lr schedule's length is fixed when a run starts (a resume with another
+    # total_steps keeps it): another one would be another run's learning rates
+    "optim.anneal_steps",
     # A3C's k actors and t_max: how returns are formed. num_workers only packs the
     # actors into processes and may change
     "collector.num_actors",

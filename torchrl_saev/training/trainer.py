@@ -109,6 +109,8 @@ class Trainer:
         self.logger: Logger | None = None
         self._logger_state: dict | None = None
         self._last_eval_step = -1
+        # fixed here and stored: a resume with another total_steps keeps the schedule
+        self.anneal_steps = config.optim.anneal_steps or config.total_steps
         self.testing = None
         self._resumed = False
 
@@ -126,6 +128,7 @@ class Trainer:
             step=self.step,
             updates=self.shared.updates,
             next_eval=self.next_eval,
+            anneal_steps=self.anneal_steps,
             wall_time=self.wall_time(),
             config=copy.deepcopy(self.config.config),
             return_space=None if space is None else space.to_dict(),
@@ -173,6 +176,8 @@ class Trainer:
         self.shared.optimizer.load_state_dict(state["optimizer"])
         self.step, self.next_eval = int(state["step"]), int(state["next_eval"])
         self.shared.updates = int(state["updates"])
+        # checkpoints before optim.anneal_steps annealed over the total_steps they began with
+        self.anneal_steps = int(state.get("anneal_steps") or _started_total_steps(state))
         self.wall_offset = float(state["wall_time"])
         torch.set_rng_state(state["rng"])
         self.parts.extra_state.update(state.get("extra", {}))
@@ -325,7 +330,7 @@ class Trainer:
         next_log, window_start, window_steps = self.step, time.time(), 0
         try:
             for batch in collector:
-                lr = annealed_lr(optim.lr, self.step, config.total_steps, optim.anneal_lr)
+                lr = annealed_lr(optim.lr, self.step, self.anneal_steps, optim.anneal_lr)
                 set_lr(self.shared.optimizer, lr)
                 metrics = self.a3c.update_batch(batch.to(self.device))
                 if self.device.type != "cpu" or config.collector.device != "cpu":
@@ -372,6 +377,13 @@ class Trainer:
                 self.next_eval += self.config.eval.interval
             self.save()
             self._submit_test()
+
+
+def _started_total_steps(state: dict) -> int:
+    """The ``total_steps`` of a checkpoint written before ``anneal_steps`` was stored:
+    the one its run last annealed over."""
+    config = state.get("config") or {}
+    return int(config.get("total_steps") or state["step"] or 1)
 
 
 def _loop_settings(config: TrainerConfig):
