@@ -231,14 +231,14 @@ def test_returns(mspacman_demos):
 def test_reopening_uses_the_cache_and_tracks_changes(demo_root, tmp_path):
     root = small_copy(demo_root, tmp_path)
     cache = tmp_path / "cache"
-    first = AtariHumanDemos("MsPacman", root=root, cache_dir=cache)
-    again = AtariHumanDemos("MsPacman", root=root, cache_dir=cache)
+    first = AtariHumanDemos("MsPacman", root=root, cache_dir=cache, verify=False)
+    again = AtariHumanDemos("MsPacman", root=root, cache_dir=cache, verify=False)
     assert len(again) == len(first) == 1130 + 1057
     assert torch.equal(again.data["pixels"][-1], first.data["pixels"][-1])
     assert len(list((cache / "MsPacman").iterdir())) == 1
     episode_folder(root, 5).joinpath("MsPacmanNoFrameskip-v4.pkl").unlink()
     with pytest.warns(UserWarning, match=r"id 5 \(20181103_155012\)"):
-        changed = AtariHumanDemos("MsPacman", root=root, cache_dir=cache)
+        changed = AtariHumanDemos("MsPacman", root=root, cache_dir=cache, verify=False)
     assert changed.episode_ids == (4,) and len(changed) == 1130
 
 
@@ -286,21 +286,21 @@ def test_a_damaged_cache_is_rebuilt(case, demo_root, tmp_path):
     damage, message = DAMAGED_CACHE[case]
     root = small_copy(demo_root, tmp_path)
     cache = tmp_path / "cache"
-    first = AtariHumanDemos("MsPacman", root=root, cache_dir=cache)
+    first = AtariHumanDemos("MsPacman", root=root, cache_dir=cache, verify=False)
     pixels = first.data["pixels"].clone()
     action = first.data["action"].clone()
     (folder,) = (cache / "MsPacman").iterdir()
     del first
     damage(folder)
     with pytest.warns(UserWarning, match=rf"demonstration cache damaged: {folder}.*{message}"):
-        again = AtariHumanDemos("MsPacman", root=root, cache_dir=cache)
+        again = AtariHumanDemos("MsPacman", root=root, cache_dir=cache, verify=False)
     assert torch.equal(again.data["pixels"], pixels) and torch.equal(again.data["action"], action)
     assert again.episode_ids == (4, 5)
     # the damaged folder was replaced in place, nothing is left beside it
     assert list((cache / "MsPacman").iterdir()) == [folder]
     with warnings.catch_warnings():
         warnings.simplefilter("error")
-        AtariHumanDemos("MsPacman", root=root, cache_dir=cache)
+        AtariHumanDemos("MsPacman", root=root, cache_dir=cache, verify=False)
 
 
 # --- broken copies ---------------------------------------------------------------------------
@@ -440,9 +440,11 @@ def test_bad_input(case, demo_root, tmp_path):
     root = small_copy(demo_root, tmp_path)
     damage(episode_folder(root, 5))
     with pytest.raises(DemoDataError, match=message):
-        AtariHumanDemos("MsPacman", root=root, strict=True, cache_dir=tmp_path / "cache")
+        AtariHumanDemos(
+            "MsPacman", root=root, strict=True, cache_dir=tmp_path / "cache", verify=False
+        )
     with pytest.warns(UserWarning, match=r"MsPacman demo id 5 \(20181103_155012\).*" + message):
-        demos = AtariHumanDemos("MsPacman", root=root, cache_dir=tmp_path / "cache")
+        demos = AtariHumanDemos("MsPacman", root=root, cache_dir=tmp_path / "cache", verify=False)
     assert demos.episode_ids == (4,) and len(demos) == 1130
     assert demos.skipped[0][0] == 5
     assert re.search(message, demos.skipped[0][1])
@@ -453,7 +455,7 @@ def test_no_usable_episode_is_an_error(demo_root, tmp_path):
     for demo_id in SMALL:
         _missing_pkl(episode_folder(root, demo_id))
     with pytest.raises(DemoDataError, match=r"no usable MsPacman episodes \(id 4: .*id 5: "):
-        AtariHumanDemos("MsPacman", root=root, cache_dir=tmp_path / "cache")
+        AtariHumanDemos("MsPacman", root=root, cache_dir=tmp_path / "cache", verify=False)
 
 
 def test_unknown_episode_id(demo_root, tmp_path):
@@ -496,7 +498,7 @@ def test_malicious_pickle_is_never_skipped(demo_root, tmp_path):
     pkl = episode_folder(root, 5) / "MsPacmanNoFrameskip-v4.pkl"
     pkl.write_bytes(pickle.dumps(_RunsCommand(f"touch {marker}")))
     with pytest.raises(UnsafePickleError, match="posix.system|nt.system"):
-        AtariHumanDemos("MsPacman", root=root, cache_dir=tmp_path / "cache")
+        AtariHumanDemos("MsPacman", root=root, cache_dir=tmp_path / "cache", verify=False)
     assert not marker.exists()
 
 

@@ -1,4 +1,6 @@
-"""download_demos against a local HTTP server serving the read-only public copy."""
+"""download_demos against a local HTTP server serving the read-only public copy.
+
+Checks against the pinned manifest, resuming and broken servers: test_demo_manifest.py."""
 
 from __future__ import annotations
 
@@ -9,7 +11,7 @@ import threading
 
 import pytest
 
-from torchrl_saev.data import AtariHumanDemos, DownloadError, download_demos
+from torchrl_saev.data import DEFAULT_URL, AtariHumanDemos, DownloadError, download_demos
 from torchrl_saev.data.download import fetch
 
 MSPACMAN_5 = "MsPacmanNoFrameskip_v4/data/brownyoda/20181103_155012"
@@ -56,7 +58,8 @@ def test_download_fetches_demo_db_and_listed_files(server, demo_root, tmp_path):
     for r in relative:
         assert (tmp_path / r).read_bytes() == (demo_root / r).read_bytes(), r
     assert requests == [f"/{r}" for r in relative]
-    assert not list(tmp_path.rglob("*.tmp")), "temp files must be renamed or removed"
+    for pattern in ("*.tmp", "*.part", ".download.lock"):
+        assert not list(tmp_path.rglob(pattern)), "temp files must be renamed or removed"
     demos = AtariHumanDemos("MsPacman", root=tmp_path, episodes=[5], cache_dir=tmp_path / "c")
     assert len(demos) == 1057 and demos.episodes[0].score == 4020.0
 
@@ -106,7 +109,14 @@ def test_offline_raises_naming_the_url(tmp_path):
     assert not any(tmp_path.rglob("*"))
 
 
-def test_short_transfer_leaves_no_file(tmp_path):
+def test_the_default_url_is_the_pinned_commit():
+    commit = "a72c01e6bbf42d30eababe55330ba701aff32e56"
+    assert (
+        DEFAULT_URL == f"https://raw.githubusercontent.com/gabrieledcjr/atari_human_demo/{commit}"
+    )
+
+
+def test_short_transfer_keeps_only_the_part_to_resume(tmp_path):
     class Short(http.server.BaseHTTPRequestHandler):
         def log_message(self, format, *args) -> None:
             pass
@@ -126,7 +136,9 @@ def test_short_transfer_leaves_no_file(tmp_path):
         server.shutdown()
         server.server_close()
         thread.join()
-    assert list(tmp_path.iterdir()) == []
+    # never the file itself: only its .part, which the next download resumes
+    assert [p.name for p in tmp_path.iterdir()] == ["file.part"]
+    assert (tmp_path / "file.part").read_bytes() == b"0123456789"
 
 
 def test_server_error_raises(tmp_path):

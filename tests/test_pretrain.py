@@ -344,7 +344,7 @@ def test_checkpoint_option_and_config_errors(tmp_path):
     cfg = config(tmp_path, "pretrain=sl", f"pretrain.checkpoint={given}")
     save_checkpoint(fake_cache(cfg), given)
     assert run_pretraining(cfg) == given
-    with pytest.raises(FileNotFoundError, match="missing.pt"):
+    with pytest.raises(CheckpointError, match="missing.pt"):
         run_pretraining(
             config(tmp_path, "pretrain=sl", f"pretrain.checkpoint={tmp_path}/missing.pt")
         )

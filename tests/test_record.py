@@ -228,7 +228,7 @@ def test_demos_loader_reads_the_recording(recorded, tmp_path):
     from torchrl_saev.data import AtariHumanDemos
 
     root, written = recorded
-    demos = AtariHumanDemos("MsPacman", root=root, cache_dir=tmp_path, strict=True)
+    demos = AtariHumanDemos("MsPacman", root=root, cache_dir=tmp_path, strict=True, verify=False)
     assert demos.episode_ids == (1, 2) and len(demos) == 150
     assert [(e.states, e.score) for e in demos.episodes] == [(75, 30.0), (75, 30.0)]
     td = demos.data[:75]
@@ -242,7 +242,15 @@ def test_demos_loader_reads_the_recording(recorded, tmp_path):
 
 def test_demos_stats_counts_the_recording(recorded, tmp_path):
     root, _ = recorded
-    command = [sys.executable, "-m", "torchrl_saev.demos", "stats", "--root", str(root)]
+    command = [
+        sys.executable,
+        "-m",
+        "torchrl_saev.demos",
+        "stats",
+        "--root",
+        str(root),
+        "--no-verify",
+    ]
     # no --episodes: the paper's ids are not all there, so every recorded id is listed
     command += ["--json", "--cache-dir", str(tmp_path)]
     out = subprocess.run(command, capture_output=True, text=True, timeout=120)

@@ -30,6 +30,7 @@ from torchrl_saev.reporting import (
     steps_to_threshold,
     summarise_runs,
 )
+from torchrl_saev.reporting.runs import testing_protocol
 
 HEADER = "step,score,games,wall_time"
 CONF = Path(__file__).resolve().parents[1] / "conf"
@@ -372,3 +373,18 @@ def test_sweep_seeds_and_budget_from_the_command_line() -> None:
     assert cfg.total_steps == 1000
     jobs = sweep_jobs("fig1_baselines", "seed=0,1", "algo=a3c")
     assert sorted(jobs) == [("A3C", 0, False), ("A3C", 1, False)]
+
+
+def test_per_game_figures_and_the_testing_protocol(tmp_path: Path) -> None:
+    sweep = tmp_path / "sweep"
+    write_run(sweep, "pong", SEED0, game="Pong")
+    write_run(sweep, "pacman", SEED0, game="MsPacman")
+    for name in ("pong", "pacman"):  # what train.py writes: the testing settings
+        with open(sweep / name / "config.yaml", "a") as f:
+            f.write("eval:\n  steps: 25000\n  num_envs: 1\n")
+    assert testing_protocol([sweep / "pong", sweep / "pacman"]) == (
+        "testing: 25,000-step tests on 1 env"
+    )
+    outputs = build_report([sweep], tmp_path / "out", per_game=True)
+    names = [p.name for p in outputs.figures]
+    assert names == ["curves.png", "curves_MsPacman.png", "curves_Pong.png"]

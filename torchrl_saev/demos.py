@@ -1,10 +1,16 @@
-"""``python -m torchrl_saev.demos stats``: the paper's Table 1 for the demonstrations on disk.
+"""``python -m torchrl_saev.demos stats``: the paper's Table 1 for the demonstrations on disk;
+``download`` and ``verify``: fetch them, check them against the pinned manifest;
+``export``: write them as a local Minari dataset (the ``minari`` extra).
 
 Examples::
 
     python -m torchrl_saev.demos stats                       # paper ids, every game on disk
     python -m torchrl_saev.demos stats --game Pong --episodes 2-8 --json
     python -m torchrl_saev.demos stats --root ~/demos --game MsPacman --download
+    python -m torchrl_saev.demos stats --root ~/recordings --no-verify   # your own recordings
+    python -m torchrl_saev.demos download --game Pong
+    python -m torchrl_saev.demos verify --root ../shared/atari_human_demo   # exit 1 if bad
+    python -m torchrl_saev.demos export --format minari --game Pong   # demos.source=minari:<id>
 """
 
 from __future__ import annotations
@@ -16,15 +22,17 @@ import warnings
 from collections.abc import Sequence
 from pathlib import Path
 
+from torchrl_saev.cli_errors import run_command
 from torchrl_saev.data import (
     DEFAULT_URL,
     PAPER_EPISODES,
     AtariHumanDemos,
     DemoDataError,
-    DownloadError,
     default_root,
+    download_demos,
 )
 from torchrl_saev.data.layout import DEMO_DB, game_folder, read_demo_db
+from torchrl_saev.data.manifest import pinned_manifest, verify_demos
 from torchrl_saev.envs.games import known_games, resolve_game
 
 ALL = "all"
@@ -124,7 +132,118 @@ def _parser() -> argparse.ArgumentParser:
     stats.add_argument("--download", action="store_true", help="fetch missing files first")
     stats.add_argument("--base-url", default=DEFAULT_URL, help="where --download fetches from")
     stats.add_argument("--cache-dir", type=Path, default=None, help="memory-map cache folder")
+    stats.add_argument(
+        "--no-verify",
+        dest="verify",
+        action="store_false",
+        help="do not check the files against the pinned manifest (for your own recordings)",
+    )
+    _add_download_parser(commands)
+    _add_verify_parser(commands)
+    _add_export_parser(commands)
+    for command in commands.choices.values():
+        command.add_argument("-v", "--verbose", action="store_true", help="tracebacks on errors")
     return parser
+
+
+def _add_download_parser(commands) -> None:
+    download = commands.add_parser(
+        "download", help="fetch a game's demonstrations from the pinned commit, checked"
+    )
+    download.add_argument("--game", required=True, help="the game, e.g. Pong")
+    download.add_argument("--root", type=Path, default=None, help="demonstrations root")
+    download.add_argument("--episodes", type=parse_episodes, default=None, help="ids (all)")
+    download.add_argument("--base-url", default=DEFAULT_URL, help="where to fetch from")
+
+
+def _add_verify_parser(commands) -> None:
+    verify = commands.add_parser(
+        "verify", help="check the files on disk against the pinned manifest (exit 1 if bad)"
+    )
+    verify.add_argument("--game", nargs="+", default=None, help="games (default: all pinned)")
+    verify.add_argument("--root", type=Path, default=None, help="demonstrations root")
+
+
+def _add_export_parser(commands) -> None:
+    export = commands.add_parser(
+        "export", help="write a game's demonstrations as a local Minari dataset"
+    )
+    export.add_argument("--format", required=True, choices=["minari"], help="the format")
+    export.add_argument("--game", required=True, help="the game, e.g. Pong")
+    export.add_argument("--root", type=Path, default=None, help="demonstrations root")
+    export.add_argument(
+        "--episodes",
+        type=parse_episodes,
+        default=None,
+        help="demo ids like 1-6,8 or 'all' (default: the paper's ids, else all)",
+    )
+    export.add_argument(
+        "--dataset-id", default=None, help="Minari id (default atari_human_demo/<game>/human-v0)"
+    )
+    export.add_argument(
+        "--minari-root",
+        type=Path,
+        default=None,
+        help="Minari datasets root (default $MINARI_DATASETS_PATH or ~/.minari/datasets)",
+    )
+    export.add_argument("--force", action="store_true", help="replace a dataset of that id")
+    export.add_argument("--download", action="store_true", help="fetch missing files first")
+    export.add_argument("--cache-dir", type=Path, default=None, help="memory-map cache folder")
+    export.add_argument(
+        "--no-verify",
+        dest="verify",
+        action="store_false",
+        help="do not check the files against the pinned manifest (for your own recordings)",
+    )
+
+
+def download(args: argparse.Namespace) -> str:
+    """Fetches ``args.game``'s files into ``args.root``; a one-line summary."""
+    episodes = None if args.episodes in (None, ALL) else args.episodes
+    fetched = download_demos(
+        args.game, args.root, episodes=episodes, base_url=args.base_url, progress=True
+    )
+    root = args.root if args.root is not None else default_root()
+    return f"{resolve_game(args.game)}: {len(fetched)} file(s) fetched into {root}, all checked"
+
+
+def verify(args: argparse.Namespace) -> tuple[list[str], str]:
+    """The problem lines (one per bad file) for the games ``args`` select, and a summary."""
+    root = args.root if args.root is not None else default_root()
+    games = [resolve_game(g) for g in args.game] if args.game else pinned_manifest().games()
+    problems = [line for game in games for line in verify_demos(game, root)]
+    count = sum(len(pinned_manifest().game_files(g)) for g in games)
+    return problems, f"{root}: {count} pinned files of {', '.join(games)} match the manifest"
+
+
+def export(args: argparse.Namespace) -> str:
+    """Writes ``args.game``'s demonstrations as a Minari dataset; a one-line summary."""
+    from torchrl_saev.data.minari_demos import default_dataset_id, export_minari, import_minari
+
+    import_minari()  # before decoding anything, which may take minutes
+    game = resolve_game(args.game)
+    root = args.root if args.root is not None else default_root()
+    if args.episodes is None:
+        episodes = default_episodes(root, game)
+    else:
+        episodes = None if args.episodes == ALL else args.episodes
+    demos = AtariHumanDemos(
+        game,
+        root=root,
+        episodes=episodes,
+        download=args.download,
+        cache_dir=args.cache_dir,
+        verify=args.verify,
+    )
+    dataset_id = args.dataset_id or default_dataset_id(game)
+    path = export_minari(
+        demos, dataset_id, minari_root=args.minari_root, verified=args.verify, force=args.force
+    )
+    steps = len(demos) - len(demos.episodes)  # an episode's last row is its final frame
+    return (
+        f"{game}: {len(demos.episodes)} episode(s), {steps:,} steps written as Minari dataset "
+        f"{dataset_id} in {path}; train on it with demos.source=minari:{dataset_id}"
+    )
 
 
 def stats(args: argparse.Namespace) -> list[dict]:
@@ -149,6 +268,7 @@ def stats(args: argparse.Namespace) -> list[dict]:
                 download=args.download,
                 base_url=args.base_url,
                 cache_dir=args.cache_dir,
+                verify=args.verify,
             )
         rows.append(game_stats(demos))
     return rows
@@ -156,12 +276,38 @@ def stats(args: argparse.Namespace) -> list[dict]:
 
 def main(argv: Sequence[str] | None = None) -> int:
     args = _parser().parse_args(argv)
-    try:
-        rows = stats(args)
-    except (DemoDataError, DownloadError) as err:
-        print(f"error: {err}", file=sys.stderr)
-        return 1
+    commands = {
+        "download": _run_download,
+        "verify": _run_verify,
+        "stats": _run_stats,
+        "export": _run_export,
+    }
+    return run_command("demos", lambda: commands[args.command](args), verbose=args.verbose)
+
+
+def _run_stats(args: argparse.Namespace) -> int:
+    rows = stats(args)
     print(json.dumps({"games": rows}, indent=2) if args.json else format_table(rows))
+    return 0
+
+
+def _run_export(args: argparse.Namespace) -> int:
+    print(export(args))
+    return 0
+
+
+def _run_download(args: argparse.Namespace) -> int:
+    print(download(args))
+    return 0
+
+
+def _run_verify(args: argparse.Namespace) -> int:
+    problems, summary = verify(args)
+    for line in problems:
+        print(line, file=sys.stderr)
+    if problems:
+        return 1
+    print(summary)
     return 0
 
 

@@ -17,18 +17,22 @@ pre-training configuration reuses. It prints that path.
 
 from __future__ import annotations
 
-from pathlib import Path
+import sys
 
 import hydra
 from omegaconf import DictConfig, OmegaConf
 
 from torchrl_saev.checkpoint import load_checkpoint
+from torchrl_saev.cli_errors import reported_errors, take_verbose_flag
 from torchrl_saev.data import demo_episodes
+from torchrl_saev.data.sources import canonical_source
 from torchrl_saev.envs.games import resolve_game
+from torchrl_saev.packaged_conf import CONFIG_PATH
 from torchrl_saev.pretraining import DemoSource, PretrainJob, PretrainSettings, run_pretraining
 from torchrl_saev.return_space import ReturnSpace
 from torchrl_saev.run_dir import RunDir
-from torchrl_saev.settings import check_pretrain_settings
+from torchrl_saev.settings import check_pretrain_settings, run_dir_of
+from torchrl_saev.training.resume import ResumeError
 from torchrl_saev.typed_config import from_mapping
 
 
@@ -43,10 +47,6 @@ def return_space(cfg: DictConfig) -> ReturnSpace:
     )
 
 
-def run_dir_of(cfg: DictConfig) -> Path:
-    return Path(cfg.resume) if cfg.get("resume") else Path(cfg.run_dir)
-
-
 def pretrain_job(cfg: DictConfig) -> PretrainJob:
     """The pre-training ``cfg`` describes (its ``pretrain`` group is not ``none``)."""
     settings = OmegaConf.to_container(cfg.pretrain, resolve=True)
@@ -59,6 +59,8 @@ def pretrain_job(cfg: DictConfig) -> PretrainJob:
             episodes=tuple(demo_episodes(game, cfg.demos.episodes)),
             root=cfg.demos.root,
             download=bool(cfg.demos.download),
+            verify=bool(cfg.demos.get("verify", True)),  # absent from older stored configs
+            source=canonical_source(cfg.demos.get("source")),  # likewise
         ),
         settings=from_mapping(PretrainSettings, settings, prefix="pretrain."),
         return_space=return_space(cfg),
@@ -77,19 +79,21 @@ def stored_pretrain_config(cfg: DictConfig) -> DictConfig:
     """The configuration stored in ``<cfg.resume>/pretrain/last.pt``, to continue that run."""
     path = RunDir(cfg.resume).pretrain_checkpoint
     if not path.is_file():
-        raise FileNotFoundError(f"resume={cfg.resume}: {path} does not exist")
+        raise ResumeError(f"resume={cfg.resume}: {path} does not exist")
     stored = OmegaConf.create(load_checkpoint(path)["config"])
     stored.resume = str(cfg.resume)
     stored.run_dir = str(cfg.resume)
     return stored
 
 
-@hydra.main(config_path="../conf", config_name="config", version_base=None)
+@hydra.main(config_path=CONFIG_PATH, config_name="config", version_base=None)
 def main(cfg: DictConfig) -> None:
-    cfg = stored_pretrain_config(cfg) if cfg.resume else cfg
-    check_pretrain_settings(cfg)
-    print(run_pretraining(pretrain_job(cfg)))
+    with reported_errors("pretrain"):
+        cfg = stored_pretrain_config(cfg) if cfg.resume else cfg
+        check_pretrain_settings(cfg)
+        print(run_pretraining(pretrain_job(cfg)))
 
 
 if __name__ == "__main__":
+    sys.argv[:] = take_verbose_flag(sys.argv)
     main()

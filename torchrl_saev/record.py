@@ -12,11 +12,14 @@ from __future__ import annotations
 import datetime as dt
 import logging
 import socket
+import sys
 from pathlib import Path
 
 import hydra
 from omegaconf import DictConfig
 
+from torchrl_saev.cli_errors import reported_errors, take_verbose_flag
+from torchrl_saev.packaged_conf import CONFIG_PATH
 from torchrl_saev.recording.keys import KeySource
 from torchrl_saev.recording.session import RecordingSession
 from torchrl_saev.recording.states import RecordedEpisode
@@ -94,10 +97,12 @@ def _stop_logging(handlers: list[logging.Handler]) -> None:
         handler.close()
 
 
-@hydra.main(version_base=None, config_path="../conf", config_name="record")
+@hydra.main(version_base=None, config_path=CONFIG_PATH, config_name="record")
 def main(cfg: DictConfig) -> None:
-    record(cfg)
+    with reported_errors("record"):
+        record(cfg)
 
 
 if __name__ == "__main__":
+    sys.argv[:] = take_verbose_flag(sys.argv)
     main()

@@ -18,6 +18,7 @@ from collections.abc import Sequence
 from dataclasses import dataclass
 from pathlib import Path
 
+from torchrl_saev.cli_errors import run_command
 from torchrl_saev.reporting import (
     ReportError,
     compute_curves,
@@ -28,6 +29,7 @@ from torchrl_saev.reporting import (
     save_figure,
     summarise_runs,
 )
+from torchrl_saev.reporting.runs import testing_protocol
 from torchrl_saev.reporting.status import format_status, sweep_status
 
 _SUFFIXES = {"k": 1e3, "m": 1e6, "g": 1e9}
@@ -61,8 +63,10 @@ def build_report(
     steps: Sequence[int] = (),
     threshold: float | None = None,
     svg: bool = False,
+    per_game: bool = False,
 ) -> ReportOutputs:
-    """Writes the figure(s) and ``results.md`` for the runs under ``paths`` into ``out``."""
+    """Writes the figure(s) and ``results.md`` for the runs under ``paths`` into ``out``;
+    with ``per_game`` also ``curves_<game>.png``, one figure per game."""
     runs = find_runs(paths)
     skipped = [r.path for r in runs if not r.has_data]
     if len(skipped) == len(runs):
@@ -72,9 +76,13 @@ def build_report(
         )
     out = Path(out)
     curves = compute_curves(runs)
-    figures = save_figure(plot_curves(curves), out, "curves", svg=svg)
+    note = testing_protocol(r.path for r in runs if r.has_data)
+    figures = save_figure(plot_curves(curves, note=note), out, "curves", svg=svg)
     for name, (title, chosen) in paper_figures(curves).items():
-        figures += save_figure(plot_curves(chosen, title=title), out, name, svg=svg)
+        figures += save_figure(plot_curves(chosen, title=title, note=note), out, name, svg=svg)
+    for game in sorted({c.game for c in curves}) if per_game else ():
+        mine = [c for c in curves if c.game == game]
+        figures += save_figure(plot_curves(mine, note=note), out, f"curves_{game}", svg=svg)
     table = out / "results.md"
     table.write_text(markdown_table(summarise_runs(runs, steps, threshold), steps, threshold))
     return ReportOutputs(figures=figures, table=table, skipped=skipped)
@@ -92,6 +100,10 @@ def _parser() -> argparse.ArgumentParser:
     parser.add_argument("--threshold", type=float, default=None, help="score to reach")
     parser.add_argument("--svg", action="store_true", help="also write curves.svg")
     parser.add_argument(
+        "--per-game", action="store_true", help="also one figure per game: curves_<game>.png"
+    )
+    parser.add_argument("-v", "--verbose", action="store_true", help="tracebacks on errors")
+    parser.add_argument(
         "--status",
         action="store_true",
         help="instead: list each job (game, method, seed, steps, last score, state, ETA)",
@@ -101,18 +113,16 @@ def _parser() -> argparse.ArgumentParser:
 
 def main(argv: Sequence[str] | None = None) -> int:
     args = _parser().parse_args(argv)
+    return run_command("report", lambda: _report(args), verbose=args.verbose)
+
+
+def _report(args: argparse.Namespace) -> int:
     if args.status:
-        try:
-            print(format_status(sweep_status(args.paths)))
-        except ReportError as err:
-            print(f"report: error: {err}", file=sys.stderr)
-            return 2
+        print(format_status(sweep_status(args.paths)))
         return 0
-    try:
-        outputs = build_report(args.paths, args.out, args.steps, args.threshold, args.svg)
-    except ReportError as err:
-        print(f"report: error: {err}", file=sys.stderr)
-        return 2
+    outputs = build_report(
+        args.paths, args.out, args.steps, args.threshold, args.svg, per_game=args.per_game
+    )
     for path in outputs.skipped:
         print(f"report: skipped {path}: no testing score yet", file=sys.stderr)
     for path in [*outputs.figures, outputs.table]:

@@ -126,6 +126,12 @@ def device_problem(key: str, value: object) -> str | None:
     return f"{key}={value}: device type {device.type!r} is not supported; use cpu, cuda[:n] or mps"
 
 
+def run_dir_of(cfg: DictConfig) -> Path:
+    """The directory a command writes into: ``resume`` when it continues a run, else
+    ``run_dir``."""
+    return Path(cfg.resume) if cfg.get("resume") else Path(cfg.run_dir)
+
+
 def run_dir_problem(key: str, path: object) -> str | None:
     """Creates the directory ``path`` and writes a file there; why that failed, if it did."""
     try:
@@ -227,7 +233,6 @@ def check_settings(cfg: DictConfig) -> None:
 def check_pretrain_settings(cfg: DictConfig) -> None:
     """Checks a pre-training config (``python -m torchrl_saev.pretrain``) before any work;
     creates its run directory. Raises :class:`SettingsError` listing every problem."""
-    from torchrl_saev.pretrain import run_dir_of  # here: pretrain imports this module
 
     problems = pretrain_problems(cfg)
     game = game_problem(cfg)

@@ -13,7 +13,6 @@ from __future__ import annotations
 import logging
 import sys
 import traceback
-from pathlib import Path
 
 import hydra
 import torch
@@ -21,8 +20,10 @@ from hydra.core.hydra_config import HydraConfig
 from omegaconf import DictConfig, OmegaConf, open_dict
 
 from torchrl_saev.checkpoint import load_checkpoint
+from torchrl_saev.cli_errors import reported_errors, take_verbose_flag
 from torchrl_saev.envs import resolve_game
 from torchrl_saev.launchers import launcher_problem
+from torchrl_saev.packaged_conf import CONFIG_PATH, conf_dir
 from torchrl_saev.pretrain import pretrain_job, return_space
 from torchrl_saev.provenance import record_start
 from torchrl_saev.reporting.curves import plot_run_scores
@@ -41,6 +42,7 @@ from torchrl_saev.training.config import (
     TrainerConfig,
 )
 from torchrl_saev.training.resume import (
+    ResumeError,
     flat_leaves,
     rebase_run_paths,
     record_resume,
@@ -50,7 +52,7 @@ from torchrl_saev.typed_config import from_mapping
 
 log = logging.getLogger("torchrl_saev.train")
 
-CONF_DIR = str(Path(__file__).resolve().parent.parent / "conf")
+CONF_DIR = conf_dir()
 
 
 _ABSENT = object()
@@ -70,7 +72,7 @@ def resume_train_config(cfg: DictConfig, overrides: list[str]) -> DictConfig:
     ``cfg.resume``, so that a copied run writes into its own ``logs/``."""
     stored_path = RunDir(cfg.resume).config
     if not stored_path.is_file():
-        raise FileNotFoundError(f"resume={cfg.resume}: {stored_path} does not exist")
+        raise ResumeError(f"resume={cfg.resume}: {stored_path} does not exist")
     stored = rebase_run_paths(OmegaConf.load(stored_path), str(cfg.resume))
     plain = [o.lstrip("+") for o in overrides if "=" in o and not o.startswith(("~", "resume="))]
     leaves = [o for o in plain if _is_leaf(stored, o.split("=", 1)[0])]
@@ -150,13 +152,16 @@ def transfer_pretrained(cfg: DictConfig, modules, space: ReturnSpace) -> list[st
 def load_demonstrations(cfg: DictConfig, sil, space: ReturnSpace) -> int:
     """Puts the human demonstrations into the SIL memory, flagged ``is_demo``, with
     their rewards as the actors see them (clipped for plain A3C, shifted if set)."""
-    from torchrl_saev.data import AtariHumanDemos, demo_episodes
+    from torchrl_saev.data import demo_episodes
+    from torchrl_saev.data.sources import load_demo_source
 
     game = resolve_game(cfg.game)
-    demos = AtariHumanDemos(
+    demos = load_demo_source(
+        cfg.demos.get("source"),  # absent from configs stored before it
         game,
         root=cfg.demos.root,
         download=cfg.demos.download,
+        verify=bool(cfg.demos.get("verify", True)),  # absent from configs stored before it
         episodes=demo_episodes(game, cfg.demos.episodes),
     )
     rows = demos.data.exclude("reward").set("reward", space.reward(demos.data["reward"]))
@@ -212,8 +217,13 @@ def resolve_auto_resume(cfg: DictConfig) -> DictConfig:
     return cfg
 
 
-@hydra.main(config_path="../conf", config_name="config", version_base=None)
+@hydra.main(config_path=CONFIG_PATH, config_name="config", version_base=None)
 def main(cfg: DictConfig) -> None:
+    with reported_errors("train"):
+        _train(cfg)
+
+
+def _train(cfg: DictConfig) -> None:
     run_dir = RunDir(cfg.resume if cfg.resume not in (None, "auto") else cfg.run_dir)
     run_dir.failure.unlink(missing_ok=True)  # this start is the run's state now
     try:
@@ -233,6 +243,7 @@ def main(cfg: DictConfig) -> None:
 
 
 if __name__ == "__main__":
+    sys.argv[:] = take_verbose_flag(sys.argv)
     problem = launcher_problem(sys.argv[1:])
     if problem:
         sys.exit(f"torchrl_saev.train: {problem}")

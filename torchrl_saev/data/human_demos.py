@@ -30,6 +30,7 @@ from torchrl_saev.data.layout import (
     read_demo_db,
     select_records,
 )
+from torchrl_saev.data.manifest import require_pinned
 from torchrl_saev.data.unpickler import UnsafePickleError
 from torchrl_saev.envs.frames import DEMO_SIZE, resize_to_input
 from torchrl_saev.envs.games import resolve_game
@@ -91,6 +92,9 @@ class AtariHumanDemos:
     Episodes whose files are incomplete or inconsistent are skipped with a
     warning (``strict=False``) or raise :class:`DemoDataError` (``strict=True``);
     a ``.pkl`` that tries to run code always raises :class:`UnsafePickleError`.
+    With ``verify``, the files read that the pinned manifest lists
+    (:mod:`torchrl_saev.data.manifest`) must match it, else :class:`DemoDataError`;
+    those not on disk are left to the incomplete-episode report.
 
     Args:
         game: any name :func:`~torchrl_saev.envs.games.resolve_game` accepts.
@@ -102,6 +106,9 @@ class AtariHumanDemos:
         base_url: where ``download`` fetches from.
         cache_dir: where the decoded rows are memory-mapped; see :func:`default_cache_dir`.
         progress: show download progress bars.
+        verify: check ``demo.db`` and the selected episodes' files against the pinned
+            manifest (their digests are remembered, so only new or changed files are
+            read); False for one's own recordings, which the manifest does not know.
 
     Example (with the public MsPacman files under ``root``)::
 
@@ -124,26 +131,57 @@ class AtariHumanDemos:
         base_url: str = DEFAULT_URL,
         cache_dir: str | os.PathLike | None = None,
         progress: bool = True,
+        verify: bool = True,
     ) -> None:
         self.game = resolve_game(game)
         self.root = Path(root) if root is not None else default_root()
         episodes = None if episodes is None else list(episodes)
         if download:
             download_demos(
-                self.game, self.root, episodes=episodes, base_url=base_url, progress=progress
+                self.game,
+                self.root,
+                episodes=episodes,
+                base_url=base_url,
+                progress=progress,
+                verify=verify,
             )
         game_dir = game_folder(self.root, self.game)
         db = game_dir / DEMO_DB
+        if verify:  # before reading demo.db, which names the other files
+            require_pinned(self.game, game_dir, [DEMO_DB])
         records = select_records(read_demo_db(db, self.game), episodes, db)
+        if verify:
+            require_pinned(self.game, game_dir, [f for r in records for f in r.relative_files()])
         selected = [(r, episode_files(game_dir, r)) for r in records]
         cache_root = Path(cache_dir) if cache_dir is not None else default_cache_dir()
         folder = cache_root / self.game / cache_key(self.game, db, selected)
         cached = open_cache(folder, lambda tmp: _decode(self.game, db, selected, strict, tmp))
         self._report_skipped(cached.skipped, strict)
-        self.data: TensorDict = cached.data
-        self.episodes: list[DemoEpisode] = cached.episodes
-        self._skipped = cached.skipped
-        self._segment_start = _segment_starts(cached.data)
+        self._adopt(cached.data, cached.episodes, cached.skipped)
+
+    @classmethod
+    def from_rows(
+        cls,
+        game: str,
+        data: TensorDict,
+        episodes: Sequence[DemoEpisode],
+        skipped: Sequence[Skipped] = (),
+    ) -> AtariHumanDemos:
+        """Demonstrations decoded from another source (a Minari dataset,
+        :mod:`torchrl_saev.data.minari_demos`): ``data`` holds the rows in the layout
+        above and ``episodes`` their ``start:start + states`` ranges. Frame stacks and
+        returns are then computed by the same code as for the public files."""
+        demos = cls.__new__(cls)
+        demos.game = resolve_game(game)
+        demos.root = None
+        demos._adopt(data, list(episodes), list(skipped))
+        return demos
+
+    def _adopt(self, data: TensorDict, episodes: list[DemoEpisode], skipped: list[Skipped]) -> None:
+        self.data: TensorDict = data
+        self.episodes: list[DemoEpisode] = episodes
+        self._skipped = skipped
+        self._segment_start = _segment_starts(data)
 
     def _report_skipped(self, skipped: list[Skipped], strict: bool) -> None:
         for s in skipped:

@@ -106,7 +106,7 @@ def run_pretraining(job: PretrainJob) -> Path:
     if given:
         path = Path(given).expanduser()
         if not path.is_file():
-            raise FileNotFoundError(f"pretrain.checkpoint={path} does not exist")
+            raise CheckpointError(f"pretrain.checkpoint={path} does not exist")
         problem = checkpoint_problem(path, job, check_key=False)
         if problem is not None:
             raise CheckpointError(f"pretrain.checkpoint={path} {problem}")

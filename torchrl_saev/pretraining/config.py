@@ -88,12 +88,17 @@ def settings_problems(settings: Mapping[str, Any]) -> list[str]:
 @dataclass(frozen=True)
 class DemoSource:
     """The demonstrations: ``game`` (as :func:`~torchrl_saev.envs.resolve_game` names
-    it), the episode ids, where they are kept and whether to download them."""
+    it), the episode ids, where they are kept, whether to download them and to check them
+    against the pinned manifest (not part of :meth:`PretrainJob.key`: it changes no weights).
+    ``source`` is ``demos.source``: None for the public files, ``"minari:<dataset id>"``
+    for a Minari dataset (:func:`~torchrl_saev.data.sources.load_demo_source`)."""
 
     game: str
     episodes: tuple[int, ...]
     root: str | None = None
     download: bool = True
+    verify: bool = True
+    source: str | None = None
 
 
 @dataclass(frozen=True)
@@ -136,6 +141,8 @@ class PretrainJob:
         }
         if self.settings.value:  # only the value head's target depends on the returns
             key["returns"] = self.return_space.cache_key()
+        if self.demos.source is not None:  # absent for the public files: their keys stay
+            key["source"] = self.demos.source
         return key
 
     @property

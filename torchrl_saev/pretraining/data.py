@@ -10,6 +10,7 @@ from torchrl.data import ReplayBuffer
 from torchrl.data.replay_buffers import RandomSampler, TensorStorage
 
 from torchrl_saev.data import AtariHumanDemos
+from torchrl_saev.data.sources import load_demo_source
 from torchrl_saev.envs.games import minimal_action_set
 from torchrl_saev.pretraining.config import PretrainJob
 
@@ -26,8 +27,13 @@ class DemoData:
 
 def load_demos(job: PretrainJob) -> AtariHumanDemos:
     source = job.demos
-    return AtariHumanDemos(
-        source.game, root=source.root, download=source.download, episodes=list(source.episodes)
+    return load_demo_source(
+        source.source,
+        source.game,
+        root=source.root,
+        download=source.download,
+        episodes=list(source.episodes),
+        verify=source.verify,
     )
 
 

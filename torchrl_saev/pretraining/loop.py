@@ -12,6 +12,7 @@ from __future__ import annotations
 
 import logging
 import sys
+import time
 from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
@@ -106,8 +107,14 @@ def pretrain_info(job: PretrainJob) -> dict[str, Any]:
 
 
 def checkpoint_state(
-    job: PretrainJob, trainer: Pretrainer, update: int, num_actions: int, logger: Logger | None
+    job: PretrainJob,
+    trainer: Pretrainer,
+    update: int,
+    num_actions: int,
+    logger: Logger | None,
+    wall_time: float = 0.0,
 ) -> dict[str, Any]:
+    """What ``last.pt`` holds; ``wall_time``: seconds of pre-training so far, over resumes."""
     return {
         "network": trainer.modules.network.state_dict(),
         "decoder": None if trainer.decoder is None else trainer.decoder.module.state_dict(),
@@ -123,6 +130,7 @@ def checkpoint_state(
         "frame_stack": job.frame_stack,
         "pretrain": pretrain_info(job),
         "return_space": job.return_space.to_dict(),
+        "wall_time": wall_time,
     }
 
 
@@ -154,12 +162,12 @@ def log_scalars(logger: Logger | None, prefix: str, values: dict, step: int) -> 
         logger.log_scalar(f"{prefix}/{key}", float(value), step=step)
 
 
-def _resume(job: PretrainJob, trainer: Pretrainer) -> tuple[int, dict | None]:
-    """The update count and logger state of ``job``'s ``last.pt``, restored into ``trainer``;
-    ``(0, None)`` when there is none yet."""
+def _resume(job: PretrainJob, trainer: Pretrainer) -> tuple[int, dict | None, float]:
+    """The update count, logger state and wall time of ``job``'s ``last.pt``, restored
+    into ``trainer``; ``(0, None, 0.0)`` when there is none yet."""
     path = job.progress_path
     if not path.is_file():
-        return 0, None
+        return 0, None, 0.0
     state = load_checkpoint(path)
     if state.get("key") != job.key():
         raise ValueError(
@@ -168,7 +176,7 @@ def _resume(job: PretrainJob, trainer: Pretrainer) -> tuple[int, dict | None]:
         )
     update = restore(trainer, state)
     log.info("resumed pre-training from %s at update %d", path, update)
-    return update, state.get("logger")
+    return update, state.get("logger"), float(state.get("wall_time", 0.0))
 
 
 def _log_progress(
@@ -199,7 +207,8 @@ def pretrain(job: PretrainJob) -> Path:
     torch.manual_seed(job.seed)
     data = build_data(job)
     trainer = build_pretrainer(job, data.num_actions)
-    update, logger_state = _resume(job, trainer)
+    update, logger_state, wall_offset = _resume(job, trainer)
+    started = time.time()
     logger = make_logger(job, logger_state)
     sampler = make_sampler(data.train, p.batch_size)
     log.info(
@@ -221,7 +230,8 @@ def pretrain(job: PretrainJob) -> Path:
         out = update_step(trainer, sampler.sample().to(job.device))
         _log_progress(job, data, trainer, logger, bar, update, out)
         if update % p.checkpoint_interval == 0 or update == p.updates:
-            state = checkpoint_state(job, trainer, update, data.num_actions, logger)
+            wall = wall_offset + time.time() - started
+            state = checkpoint_state(job, trainer, update, data.num_actions, logger, wall)
             save_checkpoint(state, job.progress_path)
     bar.close()
     return job.progress_path

@@ -127,10 +127,13 @@ def _color(method: str) -> tuple[float, ...]:
     return matplotlib.colormaps["tab20"]((2 * index) % 20 + (2 * index) // 20)
 
 
-def plot_curves(curves: Sequence[Curve], title: str | None = None) -> Figure:
+def plot_curves(
+    curves: Sequence[Curve], title: str | None = None, note: str | None = None
+) -> Figure:
     """Testing score against training steps, one panel per game, as in the paper's figures.
 
-    Each line is a method's mean over seeds; the band is one standard deviation.
+    Each line is a method's mean over seeds; the band is one standard deviation. ``note``
+    (e.g. the testing protocol) goes under the x-axis label.
     """
     games = sorted({c.game for c in curves})
     if not games:
@@ -145,7 +148,7 @@ def plot_curves(curves: Sequence[Curve], title: str | None = None) -> Figure:
                 curve.steps, curve.mean - curve.std, curve.mean + curve.std, color=color, alpha=0.2
             )
         ax.set_title(game)
-        ax.set_xlabel("training steps")
+        ax.set_xlabel("training steps" + (f"\n{note}" if note else ""))
         ax.xaxis.set_major_formatter(FuncFormatter(lambda x, _: format_steps(x)))
         ax.set_ylabel("testing score")
         ax.grid(alpha=0.3)

@@ -100,6 +100,20 @@ def format_steps(step: float) -> str:
     return f"{step:.3g}"
 
 
+def read_scalar(path: Path) -> list[tuple[int, float]]:
+    """The complete ``step,value`` rows of a TorchRL CSV scalar file (none if it is absent)."""
+    if not path.is_file():
+        return []
+    rows = []
+    with open(path, newline="") as f:
+        for row in csv.reader(f):
+            try:
+                rows.append((int(float(row[0])), float(row[1])))
+            except (ValueError, IndexError):  # a row a kill cut short
+                continue
+    return rows
+
+
 def _canonical_game(name: str) -> str:
     # "Pong" and "PongNoFrameskip-v4" are the same game and must share a panel.
     try:
@@ -134,6 +148,21 @@ def read_config(path: Path) -> tuple[str, int, str]:
         demos_in_memory=_demos_in_memory(config),
     )
     return game, seed, label
+
+
+def testing_protocol(paths: Iterable[Path]) -> str:
+    """How the runs in ``paths`` measured their testing scores, e.g. ``"testing: 25,000-step
+    tests on 1 env"`` (the paper's is 125,000 steps on 1 env): every figure says it, since
+    shorter tests give noisier scores."""
+    protocols = set()
+    for path in paths:
+        config = OmegaConf.load(RunDir(path).config)
+        steps = OmegaConf.select(config, "eval.steps", default=None)
+        envs = OmegaConf.select(config, "eval.num_envs", default=1)
+        if steps is not None:
+            protocols.add((int(steps), int(envs)))
+    described = [f"{s:,}-step tests on {n} env{'s' if n > 1 else ''}" for s, n in sorted(protocols)]
+    return "testing: " + "; ".join(described) if described else ""
 
 
 def _demos_in_memory(config) -> bool | None:

@@ -16,7 +16,6 @@ checkpoints, so a sweep of many runs is read in a moment.
 
 from __future__ import annotations
 
-import csv
 import math
 import time
 from collections.abc import Iterable
@@ -25,7 +24,13 @@ from pathlib import Path
 
 from omegaconf import OmegaConf
 
-from torchrl_saev.reporting.runs import ReportError, format_steps, read_config, read_scores
+from torchrl_saev.reporting.runs import (
+    ReportError,
+    format_steps,
+    read_config,
+    read_scalar,
+    read_scores,
+)
 from torchrl_saev.run_dir import RunDir
 
 #: a checkpoint may be this many testing intervals late before the job counts as stale
@@ -50,16 +55,8 @@ class JobStatus:
 
 def _last_row(path: Path) -> tuple[int, float] | None:
     """The last complete ``step,value`` row of a TorchRL CSV scalar file."""
-    if not path.is_file():
-        return None
-    last = None
-    with open(path, newline="") as f:
-        for row in csv.reader(f):
-            try:
-                last = (int(float(row[0])), float(row[1]))
-            except (ValueError, IndexError):  # a row a kill cut short
-                continue
-    return last
+    rows = read_scalar(path)
+    return rows[-1] if rows else None
 
 
 def _logger_dir(run: RunDir, config) -> Path:

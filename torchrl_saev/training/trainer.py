@@ -28,7 +28,12 @@ from torchrl_saev.training.background_testing import TestRequest, TestResult, ma
 from torchrl_saev.training.collector import EnvMaker, make_collector
 from torchrl_saev.training.config import TrainerConfig
 from torchrl_saev.training.optim import annealed_lr, set_lr
-from torchrl_saev.training.resume import flat_leaves, rewind_csv_logs, same_run_changes
+from torchrl_saev.training.resume import (
+    ResumeError,
+    flat_leaves,
+    rewind_csv_logs,
+    same_run_changes,
+)
 from torchrl_saev.training.shared_parameters import SharedParameters
 from torchrl_saev.training.sil_learner import SILLearner
 from torchrl_saev.training.testing_score import TestingScore, TorchRLTesting
@@ -160,7 +165,7 @@ class Trainer:
         # checkpoints without the key predate RMSpropTF and used torch's RMSprop
         saved_kind = state.get("optimizer_kind", "torch")
         if saved_kind != self.shared.optimizer_kind:
-            raise ValueError(
+            raise ResumeError(
                 f"checkpoint {RunDir(run_dir).checkpoint} was trained with "
                 f"optim.kind={saved_kind}; this run has optim.kind="
                 f"{self.shared.optimizer_kind}: resume with optim.kind={saved_kind} "

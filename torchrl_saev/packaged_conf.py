@@ -1,0 +1,16 @@
+"""Where the Hydra configs are: the package ``torchrl_saev.conf`` (the repository's
+``conf/``, mapped into the package at build time), so that the commands work from a wheel
+as from a checkout."""
+
+from __future__ import annotations
+
+from importlib.resources import files
+
+CONF_PACKAGE = "torchrl_saev.conf"
+# Hydra's search path for a package's files: what the entry points' @hydra.main read
+CONFIG_PATH = f"pkg://{CONF_PACKAGE}"
+
+
+def conf_dir() -> str:
+    """The installed configs' directory, for ``hydra.initialize_config_dir``."""
+    return str(files(CONF_PACKAGE))

@@ -1,0 +1,332 @@
+"""The published results (``docs/results.md``): small copies of a study's runs, and the
+page's tables drawn from them.
+
+A run directory holds checkpoints and logs too large to publish; the page cites a small
+copy of each run instead, ``<results>/runs/<run name>/``: its ``scores.csv``,
+``config.yaml``, ``provenance.yaml`` and ``summary.yaml`` (agent steps/s, the SIL:A3C sample
+ratio and wall time, read from the training log, and the run's command). Beside them,
+``random.csv`` (:mod:`~torchrl_saev.reporting.random_policy`), ``pretrain.csv`` (each
+pre-training's final accuracy, loss terms and wall time) and ``demos.csv`` (the
+demonstrations' scores, the paper's Table 1).
+
+    python -m torchrl_saev.reporting.results_page collect <sweep or run dirs> --into docs/results
+    python -m torchrl_saev.reporting.results_page pretrain <pretrain run dir> --into docs/results
+    python -m torchrl_saev.reporting.results_page demos --root <demos root> --into docs/results
+    python -m torchrl_saev.reporting.results_page tables docs/results
+
+``tests/test_results_page.py`` checks the page's score table against the copied
+``scores.csv`` files it cites.
+"""
+
+from __future__ import annotations
+
+import argparse
+import csv
+import shutil
+import statistics
+import sys
+from collections.abc import Iterable, Sequence
+from pathlib import Path
+
+import yaml
+from omegaconf import OmegaConf
+
+from torchrl_saev.reporting.runs import (
+    ReportError,
+    format_steps,
+    method_sort_key,
+    read_config,
+    read_scalar,
+    read_scores,
+)
+from torchrl_saev.run_dir import RunDir
+
+SUMMARY = "summary.yaml"
+PRETRAIN_HEADER = ("game", "pretraining", "updates", "accuracy", "losses", "wall_time_s", "source")
+#: the last logged points averaged for a pre-training's "final" numbers (its log lines
+#: are single minibatches of 32, too noisy alone)
+FINAL_POINTS = 10
+
+
+def _scalars(run: RunDir, name: str) -> list[tuple[int, float]]:
+    config = OmegaConf.load(run.config)
+    configured = OmegaConf.select(config, "logger.dir", default=None)
+    logs = Path(configured) if configured and Path(configured).is_dir() else run.logs
+    return read_scalar(logs / "train" / "scalars" / f"{name}.csv")
+
+
+def _command(run: RunDir) -> str:
+    """The command that trains this run alone: Hydra's record of the job's overrides."""
+    overrides = run.path / ".hydra" / "overrides.yaml"
+    args = yaml.safe_load(overrides.read_text()) if overrides.is_file() else []
+    return " ".join(["python -m torchrl_saev.train", *args])
+
+
+def run_summary(run: RunDir) -> dict:
+    """A run's agent steps/s (median of its logged windows), last SIL:A3C sample ratio,
+    wall time and steps at its last testing score, and its command."""
+    speeds = [v for _, v in _scalars(run, "train/steps_per_s")]
+    ratio = _scalars(run, "sil/sample_ratio")
+    with open(run.scores, newline="") as f:
+        rows = [r for r in csv.DictReader(f) if None not in r.values()]
+    return {
+        "steps": int(rows[-1]["step"]) if rows else 0,
+        "wall_time_s": float(rows[-1]["wall_time"]) if rows else 0.0,
+        "steps_per_s": round(statistics.median(speeds), 1) if speeds else None,
+        "sil_sample_ratio": round(ratio[-1][1], 3) if ratio else None,
+        "command": _command(run),
+    }
+
+
+def collect_run(run: RunDir, into: Path) -> Path:
+    """Copies what the page cites of ``run`` into ``<into>/runs/<run name>/``."""
+    dest = RunDir(Path(into) / "runs" / run.path.name)
+    dest.path.mkdir(parents=True, exist_ok=True)
+    for source, target in (
+        (run.scores, dest.scores),
+        (run.config, dest.config),
+        (run.provenance, dest.provenance),
+    ):
+        if source.is_file():
+            shutil.copyfile(source, target)
+    (dest.path / SUMMARY).write_text(yaml.safe_dump(run_summary(run), sort_keys=False))
+    return dest.path
+
+
+def pretrain_row(run_dir: Path, wall_time_s: float | None = None) -> dict:
+    """A pre-training run's final numbers: the mean of its last :data:`FINAL_POINTS`
+    logged accuracies and loss terms, its update count and wall time (``wall_time_s``
+    when its checkpoint predates the stored one)."""
+    from torchrl_saev.checkpoint import load_checkpoint
+
+    run = RunDir(run_dir)
+    state = load_checkpoint(run.pretrain_checkpoint)
+    config = state["config"]
+    folder = run.logs / "pretrain" / "scalars" / "train"
+    means = {}
+    for path in sorted(folder.glob("*.csv")):
+        values = [v for _, v in read_scalar(path)[-FINAL_POINTS:]]
+        if values:
+            means[path.stem] = statistics.fmean(values)
+    wall = state.get("wall_time", wall_time_s)
+    return {
+        "game": config["game"],
+        "pretraining": config["pretrain"]["label"],
+        "updates": int(state["update"]),
+        "accuracy": round(means.pop("accuracy", float("nan")), 4),
+        "losses": " ".join(f"{k}={v:.4g}" for k, v in means.items()),
+        "wall_time_s": "" if wall is None else round(float(wall)),
+        "source": "checkpoint" if "wall_time" in state else "given",
+    }
+
+
+DEMOS_HEADER = ("game", "ids", "episodes", "states", "min", "mean", "max")
+
+
+def demos_row(root: Path, game: str) -> dict:
+    """The paper's demonstrations of ``game`` from its ``demo.db``: Table 1's numbers."""
+    from torchrl_saev.data import PAPER_EPISODES
+    from torchrl_saev.data.layout import DEMO_DB, game_folder, read_demo_db, select_records
+
+    db = game_folder(root, game) / DEMO_DB
+    ids = PAPER_EPISODES[game]
+    records = select_records(read_demo_db(db, game), ids, db)
+    scores = [r.score for r in records]
+    return {
+        "game": game,
+        "ids": ",".join(str(r.id) for r in records),
+        "episodes": len(records),
+        "states": sum(r.states for r in records),
+        "min": min(scores),
+        "mean": round(statistics.fmean(scores), 1),
+        "max": max(scores),
+    }
+
+
+def _append_csv(path: Path, header: Sequence[str], row: dict) -> None:
+    new = not path.exists()
+    path.parent.mkdir(parents=True, exist_ok=True)
+    with open(path, "a", newline="") as f:
+        writer = csv.DictWriter(f, fieldnames=header)
+        if new:
+            writer.writeheader()
+        writer.writerow(row)
+
+
+def _read_csv(path: Path) -> list[dict]:
+    if not path.is_file():
+        return []
+    with open(path, newline="") as f:
+        return list(csv.DictReader(f))
+
+
+# -- the tables -------------------------------------------------------------------------
+class PublishedRun:
+    """One run's copy under ``<results>/runs/``."""
+
+    def __init__(self, path: Path):
+        self.path = path
+        run = RunDir(path)
+        self.game, self.seed, self.method = read_config(run.config)
+        steps, scores = read_scores(run.scores)
+        self.scores = dict(zip(steps.tolist(), scores.tolist(), strict=True))
+        summary = path / SUMMARY
+        self.summary = yaml.safe_load(summary.read_text()) if summary.is_file() else {}
+        prov = yaml.safe_load(run.provenance.read_text()) if run.provenance.is_file() else None
+        self.starts = prov or []
+        config = OmegaConf.load(run.config)
+        self.testing = (int(config.eval.steps), int(config.eval.num_envs))
+
+
+def published_runs(results: Path) -> list[PublishedRun]:
+    runs = [PublishedRun(p.parent) for p in sorted(Path(results, "runs").glob("*/scores.csv"))]
+    if not runs:
+        raise ReportError(f"{results}/runs holds no run (collect them first)")
+    return sorted(runs, key=lambda r: (r.game, method_sort_key(r.method), r.seed))
+
+
+def _row(cells: Iterable[object]) -> str:
+    return "| " + " | ".join(str(c) for c in cells) + " |"
+
+
+def score_table(runs: Sequence[PublishedRun], game: str, results: Path) -> list[str]:
+    """Each run's testing score at every evaluation (a blank where it has none), the
+    random policy's and the demonstrations' on the same game."""
+    mine = [r for r in runs if r.game == game]
+    steps = sorted({s for r in mine for s in r.scores})
+    lines = [
+        _row(["method", "seed", *map(format_steps, steps), "run"]),
+        _row(["---"] * (len(steps) + 3)),
+    ]
+    for run in mine:
+        cells = [f"{run.scores[s]:.1f}" if s in run.scores else "" for s in steps]
+        lines.append(_row([run.method, run.seed, *cells, f"`runs/{run.path.name}`"]))
+    for row in _read_csv(results / "random.csv"):
+        if row["game"] == game:
+            label = f"random policy ({int(row['steps']):,} steps, {row['games']} games)"
+            lines.append(_row([label, "", f"{float(row['score']):.1f}", *[""] * len(steps)]))
+    for row in _read_csv(results / "demos.csv"):
+        if row["game"] == game:
+            label = f"human demonstrations, ids {row['ids']} (Table 1: min / mean / max)"
+            scores = f"{row['min']} / {row['mean']} / {row['max']}"
+            lines.append(_row([label, "", scores, *[""] * len(steps)]))
+    return lines
+
+
+def runs_table(runs: Sequence[PublishedRun]) -> list[str]:
+    """Per run: agent steps/s, SIL:A3C ratio, wall time, machine, commit, command."""
+    lines = [
+        _row(
+            [
+                "game",
+                "method",
+                "steps",
+                "agent steps/s",
+                "SIL:A3C",
+                "wall time",
+                "machine",
+                "commit",
+                "command",
+            ]
+        ),
+        _row(["---"] * 9),
+    ]
+    for run in runs:
+        s = run.summary
+        first = run.starts[0] if run.starts else {}
+        machine = f"{first.get('cpus', '?')} cores, {first.get('cpu', '?')}"
+        commit = str(first.get("commit") or "?")[:7] + (
+            " (modified)" if first.get("modified") else ""
+        )
+        hours = (s.get("wall_time_s") or 0) / 3600
+        lines.append(
+            _row(
+                [
+                    run.game,
+                    run.method,
+                    format_steps(s.get("steps", 0)),
+                    s.get("steps_per_s", ""),
+                    s.get("sil_sample_ratio", ""),
+                    f"{hours:.2f} h",
+                    machine,
+                    commit,
+                    f"`{s.get('command', '')}`",
+                ]
+            )
+        )
+    return lines
+
+
+def pretrain_table(results: Path) -> list[str]:
+    rows = _read_csv(results / "pretrain.csv")
+    lines = [
+        _row(
+            [
+                "game",
+                "pre-training",
+                "updates",
+                "training accuracy (last 1,000 updates)",
+                "loss terms (last 1,000 updates)",
+                "wall time",
+            ]
+        ),
+        _row(["---"] * 6),
+    ]
+    for r in rows:
+        wall = f"{int(r['wall_time_s']) / 60:.0f} min" if r["wall_time_s"] else "?"
+        lines.append(
+            _row([r["game"], r["pretraining"], r["updates"], r["accuracy"], r["losses"], wall])
+        )
+    return lines
+
+
+def tables(results: Path) -> str:
+    """The page's tables, as markdown."""
+    results = Path(results)
+    runs = published_runs(results)
+    out = []
+    for game in sorted({r.game for r in runs}):
+        protocol = {r.testing for r in runs if r.game == game}
+        tested = ", ".join(f"{s:,}-step tests on {n} env" for s, n in sorted(protocol))
+        out += [f"### {game}: testing score ({tested})", "", *score_table(runs, game, results), ""]
+    out += ["### Runs", "", *runs_table(runs), ""]
+    if (results / "pretrain.csv").is_file():
+        out += ["### Pre-training", "", *pretrain_table(results), ""]
+    return "\n".join(out)
+
+
+def main(argv: Sequence[str] | None = None) -> int:
+    parser = argparse.ArgumentParser(prog="python -m torchrl_saev.reporting.results_page")
+    commands = parser.add_subparsers(dest="command", required=True)
+    collect = commands.add_parser("collect", help="copy runs' small files into <into>/runs")
+    collect.add_argument("paths", nargs="+", type=Path)
+    collect.add_argument("--into", type=Path, required=True)
+    pretrain = commands.add_parser("pretrain", help="append a pre-training to pretrain.csv")
+    pretrain.add_argument("run_dir", type=Path)
+    pretrain.add_argument("--into", type=Path, required=True)
+    pretrain.add_argument("--wall-time", type=float, default=None, help="seconds, if unknown")
+    demos = commands.add_parser("demos", help="write demos.csv (Table 1) from demo.db")
+    demos.add_argument("--root", type=Path, required=True)
+    demos.add_argument("--game", nargs="+", default=["MsPacman", "Pong"])
+    demos.add_argument("--into", type=Path, required=True)
+    show = commands.add_parser("tables", help="print the page's tables")
+    show.add_argument("results", type=Path)
+    args = parser.parse_args(argv)
+    if args.command == "collect":
+        for path in args.paths:
+            for run in RunDir.find(path):
+                print(collect_run(run, args.into))
+    elif args.command == "demos":
+        for game in args.game:
+            _append_csv(args.into / "demos.csv", DEMOS_HEADER, demos_row(args.root, game))
+    elif args.command == "pretrain":
+        _append_csv(
+            args.into / "pretrain.csv", PRETRAIN_HEADER, pretrain_row(args.run_dir, args.wall_time)
+        )
+    else:
+        print(tables(args.results))
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())
