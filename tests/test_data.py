@@ -544,5 +544,5 @@ def test_stats_text(demo_root, demo_cache, capsys):
 
 
 def test_stats_error_exit(tmp_path, capsys):
-    assert demos_main(["stats", "--root", str(tmp_path)]) == 1
+    assert demos_main(["stats", "--root", str(tmp_path)]) == 2  # a library error: one line, 2
     assert "no <Game>NoFrameskip_v4/demo.db found" in capsys.readouterr().err

@@ -120,24 +120,10 @@ def _parser() -> argparse.ArgumentParser:
     parser = argparse.ArgumentParser(prog="python -m torchrl_saev.demos", description=__doc__)
     commands = parser.add_subparsers(dest="command", required=True)
     stats = commands.add_parser("stats", help="Table 1: scores, states and episodes per game")
-    stats.add_argument("--root", type=Path, default=None, help="demonstrations root")
     stats.add_argument("--game", nargs="+", default=None, help="games (default: all on disk)")
-    stats.add_argument(
-        "--episodes",
-        type=parse_episodes,
-        default=None,
-        help="demo ids like 1-6,8 or 'all' (default: the paper's ids, else all)",
-    )
+    _add_loading_options(stats)
     stats.add_argument("--json", action="store_true", help="print JSON instead of a table")
-    stats.add_argument("--download", action="store_true", help="fetch missing files first")
     stats.add_argument("--base-url", default=DEFAULT_URL, help="where --download fetches from")
-    stats.add_argument("--cache-dir", type=Path, default=None, help="memory-map cache folder")
-    stats.add_argument(
-        "--no-verify",
-        dest="verify",
-        action="store_false",
-        help="do not check the files against the pinned manifest (for your own recordings)",
-    )
     _add_download_parser(commands)
     _add_verify_parser(commands)
     _add_export_parser(commands)
@@ -170,13 +156,7 @@ def _add_export_parser(commands) -> None:
     )
     export.add_argument("--format", required=True, choices=["minari"], help="the format")
     export.add_argument("--game", required=True, help="the game, e.g. Pong")
-    export.add_argument("--root", type=Path, default=None, help="demonstrations root")
-    export.add_argument(
-        "--episodes",
-        type=parse_episodes,
-        default=None,
-        help="demo ids like 1-6,8 or 'all' (default: the paper's ids, else all)",
-    )
+    _add_loading_options(export)
     export.add_argument(
         "--dataset-id", default=None, help="Minari id (default atari_human_demo/<game>/human-v0)"
     )
@@ -187,9 +167,20 @@ def _add_export_parser(commands) -> None:
         help="Minari datasets root (default $MINARI_DATASETS_PATH or ~/.minari/datasets)",
     )
     export.add_argument("--force", action="store_true", help="replace a dataset of that id")
-    export.add_argument("--download", action="store_true", help="fetch missing files first")
-    export.add_argument("--cache-dir", type=Path, default=None, help="memory-map cache folder")
-    export.add_argument(
+
+
+def _add_loading_options(command) -> None:
+    """The options of the commands that load demonstrations (``stats``, ``export``)."""
+    command.add_argument("--root", type=Path, default=None, help="demonstrations root")
+    command.add_argument(
+        "--episodes",
+        type=parse_episodes,
+        default=None,
+        help="demo ids like 1-6,8 or 'all' (default: the paper's ids, else all)",
+    )
+    command.add_argument("--download", action="store_true", help="fetch missing files first")
+    command.add_argument("--cache-dir", type=Path, default=None, help="memory-map cache folder")
+    command.add_argument(
         "--no-verify",
         dest="verify",
         action="store_false",

@@ -143,7 +143,15 @@ def plot_curves(
     for ax, game in zip(axes[0], games, strict=True):
         for curve in (c for c in curves if c.game == game):
             color = _color(curve.method)
-            ax.plot(curve.steps, curve.mean, color=color, label=f"{curve.method} (n={curve.seeds})")
+            # markers: a run with one testing score so far is a point, not an invisible line
+            ax.plot(
+                curve.steps,
+                curve.mean,
+                color=color,
+                marker="o",
+                markersize=3,
+                label=f"{curve.method} (n={curve.seeds})",
+            )
             ax.fill_between(
                 curve.steps, curve.mean - curve.std, curve.mean + curve.std, color=color, alpha=0.2
             )
