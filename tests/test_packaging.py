@@ -3,6 +3,7 @@ whose commands run from a fresh venv, outside any checkout."""
 
 from __future__ import annotations
 
+import json
 import os
 import subprocess
 import sys
@@ -106,11 +107,13 @@ def test_the_installed_commands_run_outside_the_checkout(wheel_venv, tmp_path, d
         wheel_venv,
         tmp_path,
         "-c",
-        "import sys, torchrl_saev; print(torchrl_saev.__file__); print(sys.path)",
+        "import json, sys, torchrl_saev; print(torchrl_saev.__file__); print(json.dumps(sys.path))",
     )
     module_file, path = where.splitlines()
     assert module_file.startswith(str(wheel_venv)), module_file
-    assert str(ROOT) not in path
+    # the checkout's own folder (where its torchrl_saev/ is) is not importable; the test
+    # venv's site-packages may lie inside it
+    assert str(ROOT) not in json.loads(path) and "" not in json.loads(path)[1:]
     # the packaged configs, and a user's own config directory adding to them
     shown = run_installed(
         wheel_venv, tmp_path, "-m", "torchrl_saev.train", "+exp=smoke", "--cfg", "job"

@@ -30,7 +30,7 @@ from torchrl_saev.reporting import (
     steps_to_threshold,
     summarise_runs,
 )
-from torchrl_saev.reporting.runs import testing_protocol
+from torchrl_saev.reporting.runs import testing_protocol as protocol_of
 
 HEADER = "step,score,games,wall_time"
 CONF = Path(__file__).resolve().parents[1] / "conf"
@@ -382,7 +382,7 @@ def test_per_game_figures_and_the_testing_protocol(tmp_path: Path) -> None:
     for name in ("pong", "pacman"):  # what train.py writes: the testing settings
         with open(sweep / name / "config.yaml", "a") as f:
             f.write("eval:\n  steps: 25000\n  num_envs: 1\n")
-    assert testing_protocol([sweep / "pong", sweep / "pacman"]) == (
+    assert protocol_of([sweep / "pong", sweep / "pacman"]) == (
         "testing: 25,000-step tests on 1 env"
     )
     outputs = build_report([sweep], tmp_path / "out", per_game=True)

@@ -51,10 +51,13 @@ def test_every_score_on_the_page_is_the_cited_scores_csv():
             scores_csv = RESULTS / cells[-1].strip("`") / "scores.csv"
             with open(scores_csv, newline="") as f:
                 stored = {int(r["step"]): float(r["score"]) for r in csv.DictReader(f)}
-            shown = dict(zip(steps, cells[2:-1], strict=True))
-            assert {s: v for s, v in shown.items() if v} == {
-                s: f"{stored[s]:.1f}" for s in stored
-            }, scores_csv
+            # a column is a testing step rounded for display (100k for 100,160): pair the
+            # row's filled cells with the stored rows in step order
+            shown = [(col, cell) for col, cell in zip(steps, cells[2:-1], strict=True) if cell]
+            assert len(shown) == len(stored), scores_csv
+            for (col, cell), step in zip(shown, sorted(stored), strict=True):
+                assert abs(col - step) <= 0.005 * step, (scores_csv, col, step)
+                assert cell == f"{stored[step]:.1f}", (scores_csv, step)
             checked += len(stored)
     assert checked > 0
 
