@@ -80,7 +80,9 @@ def checkpoint_problem(path: Path, job: PretrainJob, *, check_key: bool) -> str 
     try:
         state = load_checkpoint(path)
     except CheckpointError as err:
-        return f"cannot be read ({err.__cause__ or err})"
+        cause = err.__cause__ or err
+        # torch's message alone can be a bare number (a wrong magic number)
+        return f"cannot be read as a checkpoint ({type(cause).__name__}: {cause})"
     if not isinstance(state, dict):
         return f"holds a {type(state).__name__}, not a checkpoint dict"
     if state.get("game") != job.game:
