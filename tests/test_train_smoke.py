@@ -30,7 +30,16 @@ def scores(run_dir) -> list[dict]:
 @pytest.mark.slow
 def test_smoke_run_then_resume(tmp_path):
     run_dir = tmp_path / "run"
-    train("+exp=smoke", f"run_dir={run_dir}", "total_steps=1600", "eval.interval=800", cwd=tmp_path)
+    # the lr schedule is fixed at the start (optim.anneal_steps): annealed over the first
+    # total_steps, the resumed steps past 1600 would train at lr 0
+    train(
+        "+exp=smoke",
+        f"run_dir={run_dir}",
+        "total_steps=1600",
+        "eval.interval=800",
+        "optim.anneal_steps=4000",
+        cwd=tmp_path,
+    )
     rows = scores(run_dir)
     assert [int(r["step"]) for r in rows] == [800, 1600]
     state = load_checkpoint(run_dir / "checkpoints" / "last.pt")
