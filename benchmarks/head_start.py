@@ -1,166 +1,172 @@
-"""What the first A3C updates do to a transferred pre-trained policy (issue 9's head start).
+"""What erases a transferred policy in real A3CTB+SIL runs, and what keeps it (issue 18).
 
-Collects on-policy segments with the transferred network (16 actors, t_max 20), then
-applies the A3CTB loss to them update by update, as the A3C learner does (one update
-per segment, clipped to 0.5, the configured RMSProp), in variants that drop one term at
-a time. After each budget of updates it reports the policy's KL divergence from the
-transferred one and its accuracy on the human demonstrations, plus each term's share of
-the gradient norm at the start. A variant whose policy drifts as far as the full loss
-names the term that erases the head start. Prints one JSON object.
+Trains one run per variant with the project's own command (``python -m
+torchrl_saev.train``), each from the same pre-trained network, with the head-start probe
+on (``transfer.probe.interval``: entropy, KL from the transferred policy and accuracy on
+the demonstrations every 1,000 agent steps, per-learner update norms and RMSProp's step
+sizes), then prints one table. Variants change one thing each:
 
-    python benchmarks/head_start.py --checkpoint <[SL] pre-training .pt> --updates 400
+- ``paper``: the paper's A3CTB+SIL, demonstrations in D;
+- ``no_sil``: A3CTB alone; ``sil_no_value``: SIL without its value term;
+- ``critic_coeff_0``: the A3C critic term off;
+- ``ms_held``: RMSProp's mean square held at 1 for the first ``--window`` steps (plain SGD);
+- ``lr_low``: the learning rate 10x lower for the first ``--window`` steps;
+- ``critic_warmup``, ``kl``: the options of the ``transfer`` group.
+
+    python benchmarks/head_start.py run --game Pong --pretrain sl_v --steps 30000 \\
+        --out /tmp/head_start --variants paper,no_sil,ms_held
+    python benchmarks/head_start.py table /tmp/head_start
+
+A run that was stopped continues (``resume=auto``); the pre-training is the shared cache's.
 """
 
 from __future__ import annotations
 
 import argparse
-import copy
+import csv
 import json
 import os
-import warnings
-
-import torch
-from omegaconf import OmegaConf
-from tensordict import TensorDict
-
-from torchrl_saev.checkpoint import load_checkpoint
-from torchrl_saev.data import AtariHumanDemos
-from torchrl_saev.envs import make_vector_atari_env, minimal_action_set
-from torchrl_saev.functional import paper_value_transform
-from torchrl_saev.models import make_a3c_modules
-from torchrl_saev.objectives import TBA3CLoss
-from torchrl_saev.training.optim import make_optimizer
-from torchrl_saev.transfer import load_pretrained
-
-TERMS = ("loss_objective", "loss_critic", "loss_entropy")
+import subprocess
+import sys
+from pathlib import Path
 
 
-def collect(actor, game: str, segments: int, seed: int) -> list[TensorDict]:
-    env = make_vector_atari_env(game, 16, seed=seed)
-    out, td = [], None
-    with torch.no_grad():
-        while len(out) < segments:
-            rollout = env.rollout(
-                20, actor, auto_reset=td is None, tensordict=td, break_when_any_done=False
-            )
-            td = rollout[..., -1]["next"].exclude("reward", "done", "terminated", "truncated")
-            out.extend(rollout[i] for i in range(16))
-    env.close()
-    return out[:segments]
+def variants(window: int, kl_coeff: float, kl_decay: int) -> dict[str, list[str]]:
+    return {
+        "paper": [],
+        "no_sil": ["algo=a3ctb"],
+        "sil_no_value": ["algo.sil.value_coeff=0"],
+        "critic_coeff_0": ["loss.critic_coeff=0"],
+        "ms_held": [f"transfer.hold_square_avg_steps={window}"],
+        "lr_low": ["transfer.lr_scale=0.1", f"transfer.lr_scale_steps={window}"],
+        "critic_warmup": [f"transfer.critic_warmup={window}"],
+        "kl": [f"transfer.kl_coeff={kl_coeff}", f"transfer.kl_decay_steps={kl_decay}"],
+    }
 
 
-def demo_states(game: str, root: str | None, count: int) -> TensorDict:
-    with warnings.catch_warnings():
-        warnings.simplefilter("ignore")  # Pong id 1 is incomplete in the public copy
-        demos = AtariHumanDemos(game, root=root, download=False)
-    index = torch.linspace(0, len(demos.data) - 1, count).long()
-    return TensorDict(
-        {"pixels": demos.frame_stacks(index, input_size=88), "action": demos.data["action"][index]},
-        [count],
-    )
+def command(args: argparse.Namespace, name: str, extra: list[str]) -> list[str]:
+    sil = [] if name == "no_sil" else ["algo=a3ctb_sil", "algo.sil.load_demos=true"]
+    overrides = [
+        f"game={args.game}",
+        *sil,
+        f"pretrain={args.pretrain}",
+        "transfer=all",
+        f"seed={args.seed}",
+        f"total_steps={args.steps}",
+        "optim.anneal_steps=50_000_000",  # the paper's learning rate at every step
+        f"eval.interval={args.eval_interval}",
+        f"eval.steps={args.eval_steps}",
+        "transfer.probe.interval=1000",
+        f"run_dir={Path(args.out) / name}",
+        "resume=auto",
+        *([f"pretrain.updates={args.pretrain_updates}"] if args.pretrain_updates else []),
+        *([f"demos.root={args.demo_root}"] if args.demo_root else []),
+        *extra,
+    ]
+    return [sys.executable, "-m", "torchrl_saev.train", *overrides]
 
 
-def policy_stats(network, reference_logp, states) -> dict:
-    with torch.no_grad():
-        logits, _ = network(states["pixels"])
-        logp = logits.log_softmax(-1)
-        kl = (reference_logp.exp() * (reference_logp - logp)).sum(-1).mean()
-        entropy = -(logp.exp() * logp).sum(-1).mean()
-        accuracy = (logits.argmax(-1) == states["action"]).float().mean()
-    return {"kl": float(kl), "entropy": float(entropy), "demo_accuracy": float(accuracy)}
+def run(args: argparse.Namespace) -> None:
+    table = variants(args.window, args.kl_coeff, args.kl_decay)
+    for name in args.variants.split(","):
+        if name not in table:
+            sys.exit(f"head_start.py: unknown variant {name!r}; expected one of {list(table)}")
+        cmd = command(args, name, table[name])
+        print(" ".join(cmd), flush=True)
+        subprocess.run(cmd, check=True)
+    print_table(Path(args.out), args.at)
 
 
-def grad_shares(loss, network, segments) -> dict:
-    norms = {term: 0.0 for term in TERMS}
-    params = list(network.parameters())
-    for segment in segments:
-        out = loss(segment)
-        for term in TERMS:
-            grads = torch.autograd.grad(out[term], params, retain_graph=True, allow_unused=True)
-            norms[term] += float(
-                torch.linalg.vector_norm(torch.stack([g.norm() for g in grads if g is not None]))
-            )
-    return {term: value / len(segments) for term, value in norms.items()}
+def read_csv(path: Path) -> list[dict[str, float]]:
+    if not path.is_file():
+        return []
+    with open(path, newline="") as f:
+        return [{k: float(v) for k, v in row.items()} for row in csv.DictReader(f)]
 
 
-def run_variant(base, segments, states, reference_logp, *, kind, drop, budgets, eps) -> dict:
-    modules = copy.deepcopy(base)
-    loss = TBA3CLoss(
-        modules.actor,
-        modules.critic,
-        entropy_coeff=0.0 if drop == "entropy" else 0.01,
-        critic_coeff=0.0 if drop == "value" else 0.5,
-    ).make_value_estimator(gamma=0.99, value_transform=paper_value_transform())
-    cfg = OmegaConf.create(
-        {
-            "kind": kind,
-            "lr": 7e-4,
-            "alpha": 0.99,
-            "eps": eps,
-            "momentum": 0.0,
-            "compile_step": False,
-        }
-    )
-    params = list(modules.network.parameters())
-    optimizer = make_optimizer(params, cfg)
-    drop_pg = drop == "policy_gradient"
-    stats = {}
-    for update in range(1, max(budgets) + 1):
-        out = loss(segments[(update - 1) % len(segments)])
-        total = out["loss_critic"] + out["loss_entropy"] + (0 if drop_pg else out["loss_objective"])
-        optimizer.zero_grad()
-        total.backward()
-        torch.nn.utils.clip_grad_norm_(params, 0.5)
-        optimizer.step()
-        if update in budgets:
-            stats[update] = policy_stats(modules.network, reference_logp, states)
-    return stats
+def at_step(rows: list[dict[str, float]], step: int) -> dict[str, float] | None:
+    """The first row at or after ``step``."""
+    return next((r for r in rows if r["step"] >= step), None)
+
+
+def window_mean(rows: list[dict[str, float]], key: str, start: int, end: int) -> float | None:
+    """The mean of ``key`` over the rows in ``(start, end]`` that had a step of that kind."""
+    source = key.split("_", 1)[0]
+    values = [r[key] for r in rows if start < r["step"] <= end and r.get(f"{source}_steps", 0) > 0]
+    return sum(values) / len(values) if values else None
+
+
+def summary(run_dir: Path, at: list[int]) -> dict:
+    probe = read_csv(run_dir / "head_start.csv")
+    scores = read_csv(run_dir / "scores.csv")
+    out: dict = {"run": run_dir.name, "scores": {int(r["step"]): r["score"] for r in scores}}
+    for step in at:
+        row = at_step(probe, step)
+        if row is None:
+            continue
+        out[step] = {k: row[k] for k in ("entropy", "kl", "demo_accuracy", "eff_step_q50")}
+    for source in ("a3c", "sil"):
+        for layer in ("conv1", "fc1", "fc2", "fc3"):
+            for kind in ("update", "step"):
+                key = f"{source}_{kind}_{layer}"
+                out[f"{key}_first_10k"] = window_mean(probe, key, 0, 10_000)
+                out[f"{key}_10k_20k"] = window_mean(probe, key, 10_000, 20_000)
+    return out
+
+
+def _cell(value) -> str:
+    return "-" if value is None else f"{value:.3g}"
+
+
+def print_table(out: Path, at: list[int]) -> None:
+    runs = [summary(d, at) for d in sorted(out.iterdir()) if (d / "head_start.csv").is_file()]
+    header = ["variant"]
+    header += [f"{m} @{s // 1000}k" for s in at for m in ("entropy", "KL", "acc")]
+    header += ["eff step q50 @10k", "fc2 A3C step 0-10k", "fc2 SIL step 0-10k", "scores"]
+    print("| " + " | ".join(header) + " |")
+    print("|" + "---|" * len(header))
+    for r in runs:
+        cells = [r["run"]]
+        for step in at:
+            row = r.get(step, {})
+            cells += [
+                _cell(row.get("entropy")),
+                _cell(row.get("kl")),
+                _cell(row.get("demo_accuracy")),
+            ]
+        cells.append(_cell(r.get(at[0], {}).get("eff_step_q50")))
+        cells += [_cell(r["a3c_step_fc2_first_10k"]), _cell(r["sil_step_fc2_first_10k"])]
+        cells.append(", ".join(f"{s // 1000}k: {v:.1f}" for s, v in sorted(r["scores"].items())))
+        print("| " + " | ".join(cells) + " |")
+    print(json.dumps(runs, default=str))
 
 
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
-    parser.add_argument("--checkpoint", required=True, help="an [SL] pre-training checkpoint")
-    parser.add_argument("--game", default="Pong")
-    parser.add_argument("--eps", type=float, default=1e-4, help="RMSProp eps (Pong: 1e-4)")
-    parser.add_argument("--updates", type=int, default=400)
-    parser.add_argument("--demo-root", default=os.environ.get("TORCHRL_SAEV_DEMO_ROOT"))
-    parser.add_argument("--threads", type=int, default=2)
+    sub = parser.add_subparsers(dest="command", required=True)
+    go = sub.add_parser("run", help="train the variants, then print the table")
+    go.add_argument("--game", default="Pong")
+    go.add_argument("--pretrain", default="sl_v", help="sl, sl_v, sl_v_ae or ae")
+    go.add_argument("--pretrain-updates", type=int, default=None, help="default: the paper's")
+    go.add_argument("--steps", type=int, default=30_000)
+    go.add_argument("--window", type=int, default=20_000, help="ablations' first steps")
+    go.add_argument("--kl-coeff", type=float, default=1.0)
+    go.add_argument("--kl-decay", type=int, default=100_000)
+    go.add_argument("--eval-interval", type=int, default=50_000)
+    go.add_argument("--eval-steps", type=int, default=25_000)
+    go.add_argument("--seed", type=int, default=0)
+    go.add_argument("--variants", default="paper,no_sil,sil_no_value,critic_coeff_0,ms_held,lr_low")
+    go.add_argument("--out", required=True)
+    go.add_argument("--demo-root", default=os.environ.get("TORCHRL_SAEV_DEMO_ROOT"))
+    go.add_argument("--at", type=int, nargs="+", default=[10_000, 20_000])
+    show = sub.add_parser("table", help="print the table of finished or stopped runs")
+    show.add_argument("out")
+    show.add_argument("--at", type=int, nargs="+", default=[10_000, 20_000])
     args = parser.parse_args()
-    torch.set_num_threads(args.threads)
-    torch.manual_seed(0)
-    budgets = sorted({b for b in (10, 50, 100, 200, args.updates) if b <= args.updates})
-    states = demo_states(args.game, args.demo_root, 2000)
-    result = {"updates": budgets, "variants": {}}
-    checkpoint = load_checkpoint(args.checkpoint)
-    for normalize in (True, False):
-        base = make_a3c_modules(len(minimal_action_set(args.game)))
-        with warnings.catch_warnings():
-            warnings.simplefilter("ignore")
-            load_pretrained(base, checkpoint, "all", normalize=normalize)
-        with torch.no_grad():
-            reference_logp = base.network(states["pixels"])[0].log_softmax(-1)
-        key = "fc2_rescaled" if normalize else "fc2_as_trained"
-        result[key] = policy_stats(base.network, reference_logp, states)
-        segments = collect(base.actor, args.game, args.updates, seed=1)
-        probe = TBA3CLoss(base.actor, base.critic, critic_coeff=0.5).make_value_estimator(
-            gamma=0.99, value_transform=paper_value_transform()
-        )
-        result[key]["grad_norm_per_term"] = grad_shares(probe, base.network, segments[:16])
-        for kind in ("tf", "torch"):
-            for drop in ("none", "value", "entropy", "policy_gradient"):
-                name = f"{key}/{kind}/drop_{drop}"
-                result["variants"][name] = run_variant(
-                    base,
-                    segments,
-                    states,
-                    reference_logp,
-                    kind=kind,
-                    drop=drop,
-                    budgets=budgets,
-                    eps=args.eps,
-                )
-                print(name, json.dumps(result["variants"][name][budgets[-1]]), flush=True)
-    print(json.dumps(result))
+    if args.command == "run":
+        run(args)
+    else:
+        print_table(Path(args.out), args.at)
 
 
 if __name__ == "__main__":

@@ -10,6 +10,7 @@
 ``<run_dir>/resume_history.yaml``    the settings each resume changed
 ``<run_dir>/failed.txt``             the traceback of the error that stopped the run
 ``<run_dir>/provenance.yaml``        each start's command, commit, machine and versions
+``<run_dir>/head_start.csv``         the head-start measurements (``transfer.probe.interval``)
 """
 
 from __future__ import annotations
@@ -54,6 +55,10 @@ class RunDir:
     @property
     def scores_figure(self) -> Path:
         return self.path / "scores.png"
+
+    @property
+    def head_start(self) -> Path:
+        return self.path / "head_start.csv"
 
     @property
     def checkpoint(self) -> Path:

@@ -35,9 +35,11 @@ from torchrl_saev.training.config import (
     CollectorConfig,
     EnvConfig,
     EvalConfig,
+    HeadStartConfig,
     LoggerConfig,
     LossConfig,
     OptimConfig,
+    ProbeConfig,
     SILConfig,
     TrainerConfig,
 )
@@ -117,6 +119,9 @@ def atari_setup(cfg: DictConfig) -> AtariSetup:
         loss=from_mapping(LossConfig, OmegaConf.to_container(cfg.loss), prefix="loss."),
         sil=from_mapping(SILConfig, OmegaConf.to_container(cfg.algo.sil), prefix="algo.sil."),
         eval=_group(cfg, EvalConfig, "eval"),
+        optim=_group(cfg, OptimConfig, "optim"),
+        # options beyond the paper; absent from configs stored before them: off
+        head_start=_group(cfg, HeadStartConfig, "transfer"),
         seed=int(cfg.seed),
         device=str(cfg.device),
         actor_device=str(cfg.collector.device),
@@ -149,14 +154,13 @@ def transfer_pretrained(cfg: DictConfig, modules, space: ReturnSpace) -> list[st
     return copied
 
 
-def load_demonstrations(cfg: DictConfig, sil, space: ReturnSpace) -> int:
-    """Puts the human demonstrations into the SIL memory, flagged ``is_demo``, with
-    their rewards as the actors see them (clipped for plain A3C, shifted if set)."""
+def game_demonstrations(cfg: DictConfig):
+    """The game's human demonstrations from ``cfg.demos``."""
     from torchrl_saev.data import demo_episodes
     from torchrl_saev.data.sources import load_demo_source
 
     game = resolve_game(cfg.game)
-    demos = load_demo_source(
+    return load_demo_source(
         cfg.demos.get("source"),  # absent from configs stored before it
         game,
         root=cfg.demos.root,
@@ -164,6 +168,12 @@ def load_demonstrations(cfg: DictConfig, sil, space: ReturnSpace) -> int:
         verify=bool(cfg.demos.get("verify", True)),  # absent from configs stored before it
         episodes=demo_episodes(game, cfg.demos.episodes),
     )
+
+
+def load_demonstrations(cfg: DictConfig, sil, space: ReturnSpace) -> int:
+    """Puts the human demonstrations into the SIL memory, flagged ``is_demo``, with
+    their rewards as the actors see them (clipped for plain A3C, shifted if set)."""
+    demos = game_demonstrations(cfg)
     rows = demos.data.exclude("reward").set("reward", space.reward(demos.data["reward"]))
     added = sil.memory.add_demonstrations(rows, input_size=cfg.env.input_size)
     log.info("loaded %d demonstration transitions into the SIL memory", added)
@@ -195,10 +205,51 @@ def run(cfg: DictConfig):
         # pre-training seeds and draws from the global RNG only when it is not cached:
         # re-seed so that a run does not depend on whether the cache was hit
         torch.manual_seed(cfg.seed + 1)
+    hold_transferred_policy(parts)
     if parts.sil is not None and setup.sil.load_demos and len(parts.sil.memory) == 0:
         # a resumed run without a saved memory too
         load_demonstrations(cfg, parts.sil, setup.return_space)
+    if setup.head_start.probe.interval:
+        parts.probe = head_start_probe(cfg, parts, shared, setup.head_start.probe)
     return trainer.train()
+
+
+def hold_transferred_policy(parts) -> None:
+    """Gives each :class:`~torchrl_saev.objectives.TransferKLLoss` its reference: the
+    policy as transferred, kept in the checkpoints so that a resumed run holds the same."""
+    for loss in parts.extra_losses:
+        state = parts.extra_state.get("transfer_reference")
+        if state is None:
+            loss.set_reference()
+            parts.extra_state["transfer_reference"] = loss.reference_state()
+        else:
+            loss.set_reference(state)
+
+
+def head_start_probe(cfg: DictConfig, parts, shared, probe: ProbeConfig):
+    """The ``transfer.probe`` on ``probe.states`` demonstration states spread evenly over
+    the game's demonstrations; the policy it compares with is that of its first row (the
+    transferred one when the run probes from its start), kept in the checkpoints."""
+    from tensordict import TensorDict
+
+    from torchrl_saev.training.head_start_probe import HeadStartProbe
+
+    demos = game_demonstrations(cfg)
+    index = torch.linspace(0, len(demos.data) - 1, probe.states).long()
+    pixels = demos.frame_stacks(index, input_size=cfg.env.input_size)
+    states = TensorDict({"pixels": pixels, "action": demos.data["action"][index]}, [len(index)])
+    names = [n for n, p in parts.network.named_parameters() if p.requires_grad]
+    made = HeadStartProbe(
+        parts.network,
+        shared,
+        names,
+        states.to(cfg.device),
+        RunDir(cfg.run_dir).head_start,
+        probe.interval,
+        reference_logp=parts.extra_state.get("probe_reference_logp"),
+    )
+    parts.extra_state["probe_reference_logp"] = made.reference_logp
+    return made
 
 
 def resolve_auto_resume(cfg: DictConfig) -> DictConfig:

@@ -1,4 +1,8 @@
 # Transfer conv1-3, fc1, fc2 and fc3 (fc3 only when the value head was pre-trained).
+defaults:
+  - _base
+  - _self_
+
 name: all
 mode: all
 normalize_fc2: auto       # rescale a transferred fc2 (weight / max|weight|, bias / max|bias|) as the

@@ -5,12 +5,14 @@ from torchrl_saev.objectives.common import actor_critic_forward, state_value_net
 from torchrl_saev.objectives.saev import SAEVLoss
 from torchrl_saev.objectives.sil import SILLoss
 from torchrl_saev.objectives.tba3c import TBA3CLoss
+from torchrl_saev.objectives.transfer_kl import TransferKLLoss
 from torchrl_saev.objectives.transformed_bellman import TransformedBellmanEstimator
 
 __all__ = [
     "SAEVLoss",
     "SILLoss",
     "TBA3CLoss",
+    "TransferKLLoss",
     "TransformedBellmanEstimator",
     "actor_critic_forward",
     "state_value_network",

@@ -11,11 +11,19 @@ from torchrl_saev.envs import make_vector_atari_env, minimal_action_set
 from torchrl_saev.envs.atari import AtariFrames, make_gym_atari_env
 from torchrl_saev.envs.reward_shift import RewardShift
 from torchrl_saev.models import A3CModules, make_a3c_modules
-from torchrl_saev.objectives import SILLoss, TBA3CLoss
+from torchrl_saev.objectives import SILLoss, TBA3CLoss, TransferKLLoss
 from torchrl_saev.replay import SILMemory
 from torchrl_saev.return_space import ReturnSpace
-from torchrl_saev.training.config import EnvConfig, EvalConfig, LossConfig, SILConfig
+from torchrl_saev.training.config import (
+    EnvConfig,
+    EvalConfig,
+    HeadStartConfig,
+    LossConfig,
+    OptimConfig,
+    SILConfig,
+)
 from torchrl_saev.training.episodes import EpisodeQueue
+from torchrl_saev.training.head_start_schedule import HeadStartSchedule
 from torchrl_saev.training.shared_parameters import SharedParameters
 from torchrl_saev.training.sil_learner import SILLearner
 from torchrl_saev.training.testing_score import GymTesting, TorchRLTesting
@@ -68,7 +76,8 @@ class AtariEnvMaker:
 class AtariSetup:
     """What the Atari parts are built from: the game (a name
     :func:`~torchrl_saev.envs.resolve_game` returns), the learners' return space and
-    the settings of the env, the A3C loss, SIL and testing."""
+    the settings of the env, the A3C loss, SIL, testing, the optimizer and the options
+    of the first steps after a transfer (``head_start``)."""
 
     game: str
     return_space: ReturnSpace
@@ -76,6 +85,8 @@ class AtariSetup:
     loss: LossConfig = field(default_factory=LossConfig)
     sil: SILConfig = field(default_factory=SILConfig)
     eval: EvalConfig = field(default_factory=EvalConfig)
+    optim: OptimConfig = field(default_factory=OptimConfig)
+    head_start: HeadStartConfig = field(default_factory=HeadStartConfig)
     seed: int = 0
     device: str = "cpu"
     actor_device: str = "cpu"
@@ -155,6 +166,11 @@ def build_parts(setup: AtariSetup, modules: A3CModules, shared: SharedParameters
         gamma=space.gamma, value_transform=space.value_transform, compile=setup.loss.compile_targets
     )
     sil = build_sil(setup, modules, shared) if setup.sil.enabled else None
+    options = setup.head_start
+    kl = TransferKLLoss(modules.actor, kl_coeff=options.kl_coeff) if options.kl_coeff else None
+    schedule = HeadStartSchedule(
+        options, shared, modules.network.fc3.parameters(), setup.optim.alpha, kl
+    )
     return TrainingParts(
         network=modules.network,
         actor=modules.actor,
@@ -163,4 +179,6 @@ def build_parts(setup: AtariSetup, modules: A3CModules, shared: SharedParameters
         sil=sil,
         testing=testing_spec(setup),
         return_space=setup.return_space,
+        extra_losses=[] if kl is None else [kl],
+        schedule=schedule,
     )

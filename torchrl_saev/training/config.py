@@ -103,6 +103,38 @@ class SILConfig:
 
 
 @dataclass(frozen=True)
+class ProbeConfig:
+    """``transfer.probe.*``: the head-start measurements (``head_start.csv``) every
+    ``interval`` agent steps (``None``: off) on ``states`` demonstration states."""
+
+    interval: int | None = None
+    states: int = 512
+
+
+@dataclass(frozen=True)
+class HeadStartConfig:
+    """``transfer.*`` beyond the paper, all off by default: the options that keep a
+    transferred policy and the ablations that measure what erases it (issue 18).
+
+    - ``critic_warmup``: for the first N agent steps only the value head learns (A3C's
+      and SIL's gradients to the trunk and the policy head are dropped);
+    - ``kl_coeff``: a KL penalty towards the transferred policy on the A3C updates,
+      annealed linearly to 0 over ``kl_decay_steps`` agent steps (``None``: constant);
+    - ``lr_scale``: the learning rate times this for the first ``lr_scale_steps`` steps;
+    - ``hold_square_avg_steps``: RMSProp's decay is 1 for the first N steps, so its
+      mean square stays at its start value 1 (plain SGD at lr: an ablation).
+    """
+
+    critic_warmup: int = 0
+    kl_coeff: float = 0.0
+    kl_decay_steps: int | None = None
+    lr_scale: float = 1.0
+    lr_scale_steps: int = 0
+    hold_square_avg_steps: int = 0
+    probe: ProbeConfig = field(default_factory=ProbeConfig)
+
+
+@dataclass(frozen=True)
 class TrainerConfig:
     """What :class:`~torchrl_saev.training.trainer.Trainer` reads.
 

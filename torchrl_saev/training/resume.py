@@ -48,6 +48,8 @@ RUN_DEFINING = (
 # how SIL is scheduled beside A3C (a thread, or rounds between updates): the same
 # algorithm; a run may go on in async mode after a deterministic start
 SCHEDULING = ("algo.sil.mode",)
+# what is measured, not what is trained: a resumed run may start or stop probing
+MEASURING = ("transfer.probe",)
 # set by resuming itself, never compared
 _NOT_COMPARED = ("resume", "run_dir")
 
@@ -95,7 +97,7 @@ def same_run_changes(
     refused = {
         k: v
         for k, v in changes.items()
-        if _covered(k, RUN_DEFINING) and not _covered(k, SCHEDULING)
+        if _covered(k, RUN_DEFINING) and not _covered(k, SCHEDULING + MEASURING)
     }
     if refused:
         lines = "; ".join(

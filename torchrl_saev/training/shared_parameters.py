@@ -16,6 +16,7 @@ from __future__ import annotations
 
 import threading
 from collections.abc import Callable, Iterable
+from dataclasses import dataclass
 
 import torch
 
@@ -28,9 +29,25 @@ from torchrl_saev.training.optim import (
 )
 
 
+@dataclass
+class StepRecord:
+    """One optimizer step as an observer of :class:`SharedParameters` sees it: which
+    learner made it (``"a3c"`` or ``"sil"``), the clipped gradients and the change of
+    each parameter (``None`` for the parameters it did not update)."""
+
+    source: str
+    grads: list[torch.Tensor | None]
+    deltas: list[torch.Tensor | None]
+
+
 class SharedParameters:
     """The paper's global parameters theta: the parameters every learner updates, their
-    one optimizer, the gradient clipping and the lock that serialises steps."""
+    one optimizer, the gradient clipping and the lock that serialises steps.
+
+    ``observers`` are called with a :class:`StepRecord` after each step (under the lock);
+    with none, a step copies nothing. :meth:`train_only` restricts the steps to some
+    parameters (``transfer.critic_warmup``).
+    """
 
     def __init__(
         self,
@@ -47,6 +64,8 @@ class SharedParameters:
         self.max_grad_norm = max_grad_norm
         self.lock = threading.RLock()
         self.updates = 0
+        self.observers: list[Callable[[StepRecord], None]] = []
+        self._trained: set[int] | None = None
 
     @classmethod
     def from_config(
@@ -59,10 +78,17 @@ class SharedParameters:
         step = CompiledStep(optimizer) if compiles_step(params, cfg) else None
         return cls(params, optimizer, cfg.max_grad_norm, step)
 
-    def apply(self, loss: torch.Tensor) -> float:
+    def apply(self, loss: torch.Tensor, source: str = "a3c") -> float:
         """Back-propagates ``loss`` (a graph on the global parameters, built under
         :attr:`lock`) and applies one clipped step; returns the gradient norm."""
-        return self.apply_gradients(torch.autograd.grad(loss, self.params, allow_unused=True))
+        grads = torch.autograd.grad(loss, self.params, allow_unused=True)
+        return self.apply_gradients(grads, source)
+
+    def train_only(self, params: Iterable[torch.nn.Parameter] | None) -> None:
+        """From now on, steps update only ``params`` (the others' gradients are dropped
+        before clipping, and their RMSProp state is left as it is); ``None``: all."""
+        with self.lock:
+            self._trained = None if params is None else {id(p) for p in params}
 
     def sync_to(self, local_params: list[torch.nn.Parameter]) -> None:
         """Copies the global parameters into a learner's own copy of them."""
@@ -70,18 +96,33 @@ class SharedParameters:
             for local, param in zip(local_params, self.params, strict=True):
                 local.copy_(param)
 
-    def apply_gradients(self, grads: list[torch.Tensor | None]) -> float:
-        """One clipped optimizer step with ``grads`` (aligned with :attr:`params`)."""
+    def apply_gradients(self, grads: list[torch.Tensor | None], source: str = "a3c") -> float:
+        """One clipped optimizer step with ``grads`` (aligned with :attr:`params`) from the
+        learner ``source``; returns the norm of the gradients it steps with, before clipping."""
         with self.lock:
             for param, grad in zip(self.params, grads, strict=True):
-                param.grad = grad
+                trained = self._trained is None or id(param) in self._trained
+                param.grad = grad if trained else None
             live = [p for p in self.params if p.grad is not None]
             if self.max_grad_norm is not None:
                 norm = torch.nn.utils.clip_grad_norm_(live, self.max_grad_norm)
             else:
                 norm = torch.linalg.vector_norm(torch.stack([p.grad.norm() for p in live]))
+            before = [p.detach().clone() for p in self.params] if self.observers else None
             self._step()
+            if before is not None:
+                self._notify(source, before)
             for param in self.params:
                 param.grad = None
             self.updates += 1
         return float(norm)
+
+    def _notify(self, source: str, before: list[torch.Tensor]) -> None:
+        grads = [p.grad for p in self.params]
+        deltas = [
+            None if p.grad is None else p.detach() - old
+            for p, old in zip(self.params, before, strict=True)
+        ]
+        record = StepRecord(source, grads, deltas)
+        for observer in self.observers:
+            observer(record)

@@ -112,7 +112,7 @@ class SILLearner:
         batch = self.memory.sample(self.batch_size).to(self.device)
         losses = self.loss_module(batch)
         grads = torch.autograd.grad(total_loss(losses), self.local_params, allow_unused=True)
-        self.shared.apply_gradients(grads)
+        self.shared.apply_gradients(grads, source="sil")
         if self.memory.prioritized:
             self.memory.update_priority(
                 batch["index"], batch["sil_priority"], generation=batch["index_generation"]

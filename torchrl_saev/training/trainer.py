@@ -27,6 +27,8 @@ from torchrl_saev.training.a3c_learner import A3CLearner
 from torchrl_saev.training.background_testing import TestRequest, TestResult, make_testing
 from torchrl_saev.training.collector import EnvMaker, make_collector
 from torchrl_saev.training.config import TrainerConfig
+from torchrl_saev.training.head_start_probe import HeadStartProbe
+from torchrl_saev.training.head_start_schedule import HeadStartSchedule
 from torchrl_saev.training.optim import annealed_lr, set_lr
 from torchrl_saev.training.resume import (
     ResumeError,
@@ -51,7 +53,10 @@ class TrainingParts:
     score (picklable: it may run in its own process); by default ``make_env`` with
     one env and the actor (:class:`~torchrl_saev.training.testing_score.TorchRLTesting`).
     ``return_space`` is the learners' (stored in checkpoints; ``None`` when the parts
-    do not say).
+    do not say). ``extra_losses`` are added to ``loss_module`` on each A3C update;
+    ``schedule`` (a :class:`~torchrl_saev.training.head_start_schedule.HeadStartSchedule`)
+    sets the first steps' options before each batch; ``probe`` (a
+    :class:`~torchrl_saev.training.head_start_probe.HeadStartProbe`) measures after it.
     """
 
     network: torch.nn.Module
@@ -64,6 +69,9 @@ class TrainingParts:
     testing: object | None = None
     return_space: ReturnSpace | None = None
     extra_state: dict = field(default_factory=dict)
+    extra_losses: list[torch.nn.Module] = field(default_factory=list)
+    schedule: HeadStartSchedule | None = None
+    probe: HeadStartProbe | None = None
 
     def testing_spec(self, seed: int):
         if self.testing is not None:
@@ -103,7 +111,7 @@ class Trainer:
         if shared is None:
             shared = SharedParameters.from_config(parts.network.parameters(), config.optim)
         self.shared = shared
-        self.a3c = A3CLearner(parts.loss_module, shared)
+        self.a3c = A3CLearner(parts.loss_module, shared, parts.extra_losses)
         self.on_scores = on_scores
         self.step = 0
         self.next_eval = 0 if config.eval.at_start else config.eval.interval
@@ -286,6 +294,10 @@ class Trainer:
             self.parts.actor,
             background=config.eval.background,
         )
+        if self.parts.probe is not None:
+            self.parts.probe.attach()
+            if self._resumed:
+                self.parts.probe.rewind(self.step)
         try:
             self._retest_checkpoint()
             if self.step < config.total_steps:
@@ -320,6 +332,10 @@ class Trainer:
             seed=config.seed + self.step,
             policy_device=config.collector.device,
         )
+        probe = self.parts.probe
+        self._set_step_options()  # before SIL's thread takes its first step
+        if probe is not None:
+            probe.after_batch(self.step, self.logger)
         sil = self.parts.sil
         if sil is not None:
             sil.begin()
@@ -331,12 +347,10 @@ class Trainer:
             mininterval=1.0 if sys.stderr.isatty() else 30.0,
             desc=config.name,
         )
-        optim = config.optim
         next_log, window_start, window_steps = self.step, time.time(), 0
         try:
             for batch in collector:
-                lr = annealed_lr(optim.lr, self.step, self.anneal_steps, optim.anneal_lr)
-                set_lr(self.shared.optimizer, lr)
+                lr = self._set_step_options()
                 metrics = self.a3c.update_batch(batch.to(self.device))
                 if self.device.type != "cpu" or config.collector.device != "cpu":
                     collector.update_policy_weights_()
@@ -348,6 +362,8 @@ class Trainer:
                 if sil is not None:
                     sil.after_a3c_update(batch.numel(), updates=batch.shape[:-1].numel())
                 bar.update(batch.numel())
+                if probe is not None:
+                    probe.after_batch(self.step, self.logger)
                 if self.step >= next_log:
                     rate = window_steps / max(time.time() - window_start, 1e-9)
                     self._log_training(metrics, lr, rate)
@@ -369,6 +385,18 @@ class Trainer:
                 collector.shutdown()
         if self._last_eval_step < self.step:
             self._evaluate_and_save()
+
+    def _set_step_options(self) -> float:
+        """The learning rate (annealed, scaled by the schedule) and the schedule's options
+        of this step, set on the shared optimizer and learners; returns the rate."""
+        optim = self.config.optim
+        lr = annealed_lr(optim.lr, self.step, self.anneal_steps, optim.anneal_lr)
+        schedule = self.parts.schedule
+        if schedule is not None:
+            lr = schedule.lr(lr, self.step)
+            schedule.apply(self.step)
+        set_lr(self.shared.optimizer, lr)
+        return lr
 
     def _evaluate_and_save(self) -> None:
         # a resume re-plays only the checkpoint's own test: the earlier ones must be

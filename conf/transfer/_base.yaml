@@ -1,0 +1,16 @@
+# Beyond the paper, all off by default: options that keep a transferred policy through
+# its first A3CTB+SIL updates, and the ablations that measure what erases it (issue 18;
+# torchrl_saev/training/head_start_schedule.py). Each transfer option file starts from these.
+critic_warmup: 0            # agent steps at the start in which only the value head (fc3) learns:
+                            # A3C's and SIL's gradients to the trunk and policy head are dropped
+kl_coeff: 0.0               # KL(pi_transferred || pi) penalty on the A3C updates (TransferKLLoss)
+kl_decay_steps: null        # kl_coeff annealed linearly to 0 over these agent steps; null: constant
+lr_scale: 1.0               # the learning rate times this for the first lr_scale_steps agent steps
+lr_scale_steps: 0
+hold_square_avg_steps: 0    # RMSProp's mean square held at its start value 1 for these agent
+                            # steps: plain SGD at lr (an ablation that tests the optimizer's part)
+probe:
+  interval: null            # agent steps between head-start measurements (<run_dir>/head_start.csv:
+                            # entropy, KL to the start policy, demo accuracy, per-learner update
+                            # norms, RMSProp's step sizes); null: off. It slows the run
+  states: 512               # demonstration states they are measured on

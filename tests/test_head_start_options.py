@@ -1,0 +1,177 @@
+"""The ``transfer`` options beyond the paper (issue 18), against NumPy written out."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+import torch
+from tensordict import TensorDict
+from tensordict.nn import TensorDictModule
+from torch import nn
+from torch.distributions import Categorical
+from torchrl.modules import ProbabilisticActor
+
+from torchrl_saev.objectives import TransferKLLoss
+from torchrl_saev.optim import RMSpropTF
+from torchrl_saev.training.config import HeadStartConfig
+from torchrl_saev.training.head_start_schedule import HeadStartSchedule, kl_coeff_at, lr_scale_at
+from torchrl_saev.training.shared_parameters import SharedParameters
+
+
+def np_kl(reference_logits: np.ndarray, logits: np.ndarray) -> float:
+    def log_softmax(x):
+        x = x - x.max(-1, keepdims=True)
+        return x - np.log(np.exp(x).sum(-1, keepdims=True))
+
+    p_log, q_log = log_softmax(reference_logits), log_softmax(logits)
+    return float((np.exp(p_log) * (p_log - q_log)).sum(-1).mean())
+
+
+def linear_actor(in_features=4, actions=3) -> ProbabilisticActor:
+    net = TensorDictModule(
+        nn.Linear(in_features, actions), in_keys=["observation"], out_keys=["logits"]
+    )
+    return ProbabilisticActor(net, in_keys=["logits"], distribution_class=Categorical)
+
+
+@pytest.mark.parametrize(
+    ("step", "expected"), [(0, 0.2), (2_500, 0.15), (10_000, 0.0), (20_000, 0.0)]
+)
+def test_kl_coeff_decays_linearly_to_zero(step, expected):
+    config = HeadStartConfig(kl_coeff=0.2, kl_decay_steps=10_000)
+    assert kl_coeff_at(config, step) == pytest.approx(0.2 * max(0.0, 1 - step / 10_000))
+    assert kl_coeff_at(config, step) == pytest.approx(expected)
+    assert kl_coeff_at(HeadStartConfig(kl_coeff=0.2), 10**9) == 0.2  # no decay: constant
+
+
+def test_lr_scale_holds_for_its_steps_only():
+    config = HeadStartConfig(lr_scale=0.1, lr_scale_steps=20_000)
+    assert [lr_scale_at(config, s) for s in (0, 19_999, 20_000)] == [0.1, 0.1, 1.0]
+
+
+def test_transfer_kl_is_the_kl_from_the_reference_policy():
+    torch.manual_seed(0)
+    actor = linear_actor()
+    loss = TransferKLLoss(actor, kl_coeff=0.3)
+    loss.set_reference()
+    batch = TensorDict({"observation": torch.randn(16, 4)}, [16])
+    layer = actor.module[0].module
+    reference_logits = layer(batch["observation"]).detach().numpy()
+    assert float(loss(batch)["loss_transfer_kl"].detach()) == pytest.approx(0.0, abs=1e-7)
+
+    with torch.no_grad():
+        layer.weight.add_(torch.randn_like(layer.weight))
+    logits = layer(batch["observation"]).detach().numpy()
+    out = loss(batch)
+    kl = np_kl(reference_logits, logits)
+    assert float(out["transfer_kl"]) == pytest.approx(kl, rel=1e-5)
+    assert float(out["loss_transfer_kl"]) == pytest.approx(0.3 * kl, rel=1e-5)
+
+    out["loss_transfer_kl"].backward()
+    assert layer.weight.grad is not None and layer.weight.grad.abs().sum() > 0
+    assert all(p.grad is None for p in loss.reference.parameters())
+    assert list(loss.parameters()) == list(actor.parameters())  # the copy is no parameter
+
+    loss.kl_coeff = 0.1  # TorchRL's in-place update of a schedulable coefficient
+    assert float(loss(batch)["loss_transfer_kl"]) == pytest.approx(0.1 * kl, rel=1e-5)
+
+
+def test_transfer_kl_reference_round_trips_through_its_state():
+    actor = linear_actor()
+    loss = TransferKLLoss(actor)
+    loss.set_reference()
+    state = loss.reference_state()
+    with torch.no_grad():
+        actor.module[0].module.bias.add_(1.0)
+    other = TransferKLLoss(actor)
+    other.set_reference(state)
+    batch = TensorDict({"observation": torch.randn(8, 4)}, [8])
+    assert float(other(batch)["transfer_kl"]) == pytest.approx(float(loss(batch)["transfer_kl"]))
+    assert float(other(batch)["transfer_kl"]) > 0
+
+
+def shared_pair(lr=0.1, eps=1e-4, max_grad_norm=None):
+    torch.manual_seed(0)
+    body, head = nn.Linear(3, 2), nn.Linear(2, 1)
+    params = [*body.parameters(), *head.parameters()]
+    optimizer = RMSpropTF(params, lr=lr, alpha=0.99, eps=eps)
+    return body, head, SharedParameters(params, optimizer, max_grad_norm)
+
+
+def test_train_only_steps_the_value_head_alone_and_clips_its_gradients():
+    body, head, shared = shared_pair(max_grad_norm=0.5)
+    body_before = [p.detach().clone() for p in body.parameters()]
+    head_before = [p.detach().clone() for p in head.parameters()]
+    shared.train_only(head.parameters())
+    grads = [torch.full_like(p, 2.0) for p in shared.params]
+    norm = shared.apply_gradients(grads)
+
+    head_grads = [np.full(tuple(p.shape), 2.0) for p in head.parameters()]
+    head_norm = np.sqrt(sum((g**2).sum() for g in head_grads))
+    assert norm == pytest.approx(head_norm)  # the frozen body's gradients are not counted
+    clipped = [g * 0.5 / (head_norm + 1e-6) for g in head_grads]
+    for p, old, g in zip(head.parameters(), head_before, clipped, strict=True):
+        ms = 0.99 * 1.0 + 0.01 * g**2
+        expected = old.numpy() - 0.1 * g / np.sqrt(ms + 1e-4)
+        np.testing.assert_allclose(p.detach().numpy(), expected, rtol=1e-5)
+    for p, old in zip(body.parameters(), body_before, strict=True):
+        assert p.equal(old)
+        assert p not in shared.optimizer.state  # its RMSProp state is left untouched
+
+    shared.train_only(None)
+    shared.apply_gradients(grads)
+    assert not next(body.parameters()).equal(body_before[0])
+
+
+def test_held_square_average_makes_plain_sgd():
+    body, head, shared = shared_pair(lr=0.1, eps=1e-4)
+    schedule = HeadStartSchedule(
+        HeadStartConfig(hold_square_avg_steps=1000), shared, head.parameters(), alpha=0.99
+    )
+    schedule.apply(0)
+    param = shared.params[0]
+    start = param.detach().clone().numpy()
+    grad = np.array([[0.3, -0.2, 0.1], [0.05, 0.0, -0.4]], dtype=np.float32)
+    for _ in range(3):
+        shared.apply_gradients([torch.from_numpy(grad)] + [None] * (len(shared.params) - 1))
+    np.testing.assert_allclose(
+        param.detach().numpy(), start - 3 * 0.1 * grad / np.sqrt(1 + 1e-4), rtol=1e-5
+    )
+    assert torch.equal(shared.optimizer.state[param]["square_avg"], torch.ones_like(param))
+
+    schedule.apply(1000)  # let go: the mean square decays again
+    assert shared.optimizer.param_groups[0]["alpha"] == 0.99
+    shared.apply_gradients([torch.from_numpy(grad)] + [None] * (len(shared.params) - 1))
+    np.testing.assert_allclose(
+        shared.optimizer.state[param]["square_avg"].numpy(), 0.99 + 0.01 * grad**2, rtol=1e-6
+    )
+
+
+def test_schedule_sets_each_option_at_its_steps():
+    body, head, shared = shared_pair()
+    kl = TransferKLLoss(linear_actor(), kl_coeff=0.4)
+    config = HeadStartConfig(
+        critic_warmup=500, kl_coeff=0.4, kl_decay_steps=1000, lr_scale=0.1, lr_scale_steps=200
+    )
+    schedule = HeadStartSchedule(config, shared, head.parameters(), alpha=0.99, kl_loss=kl)
+    schedule.apply(100)
+    assert schedule.lr(7e-4, 100) == pytest.approx(7e-5)
+    assert float(kl.kl_coeff) == pytest.approx(0.4 * 0.9)
+    grads = [torch.ones_like(p) for p in shared.params]
+    body_before = next(body.parameters()).detach().clone()
+    shared.apply_gradients(grads)
+    assert next(body.parameters()).equal(body_before)  # the critic warms up alone
+
+    schedule.apply(600)
+    assert schedule.lr(7e-4, 600) == pytest.approx(7e-4)
+    assert float(kl.kl_coeff) == pytest.approx(0.4 * 0.4)
+    shared.apply_gradients(grads)
+    assert not next(body.parameters()).equal(body_before)
+    schedule.apply(5000)
+    assert float(kl.kl_coeff) == 0.0
+
+
+def test_a_kl_coefficient_without_its_loss_is_refused():
+    body, head, shared = shared_pair()
+    with pytest.raises(ValueError, match="kl_coeff"):
+        HeadStartSchedule(HeadStartConfig(kl_coeff=0.1), shared, head.parameters(), alpha=0.99)

@@ -1,0 +1,53 @@
+"""The ``transfer`` options and the probe in a real run of ``python -m torchrl_saev.train``."""
+
+from __future__ import annotations
+
+import csv
+import subprocess
+import sys
+
+import pytest
+
+from torchrl_saev.checkpoint import load_checkpoint
+
+
+@pytest.mark.slow
+def test_a_probed_run_with_critic_warmup_and_kl(tmp_path, demo_root):
+    run_dir = tmp_path / "run"
+    cmd = [
+        sys.executable,
+        "-m",
+        "torchrl_saev.train",
+        "+exp=smoke",
+        "algo=a3ctb_sil",
+        "algo.sil.load_demos=true",
+        f"demos.root={demo_root}",
+        f"run_dir={run_dir}",
+        "total_steps=1200",
+        "transfer.critic_warmup=600",
+        "transfer.kl_coeff=0.5",
+        "transfer.kl_decay_steps=1200",
+        "transfer.probe.interval=200",
+        "transfer.probe.states=64",
+    ]
+    proc = subprocess.run(cmd, cwd=tmp_path, capture_output=True, text=True, timeout=900)
+    assert proc.returncode == 0, proc.stderr[-4000:]
+
+    with open(run_dir / "head_start.csv") as f:
+        rows = [{k: float(v) for k, v in r.items()} for r in csv.DictReader(f)]
+    steps = [int(r["step"]) for r in rows]
+    assert steps[0] == 0 and steps == sorted(steps) and steps[-1] >= 1000
+    warm = [r for r in rows if 0 < r["step"] < 600]
+    assert warm, steps
+    for row in warm:  # only the value head learned: the policy is the start's, exactly
+        assert row["kl"] == 0.0
+        assert row["a3c_update_fc2"] == row["a3c_update_conv1"] == 0.0
+        assert row["a3c_update_fc3"] > 0
+    assert sum(r["sil_steps"] for r in rows) > 0  # SIL stepped too, through the same filter
+    last = rows[-1]
+    assert last["kl"] > 0 and last["a3c_update_fc2"] > 0
+
+    state = load_checkpoint(run_dir / "checkpoints" / "last.pt")
+    assert state["extra"]["probe_reference_logp"].shape[0] == 64
+    assert "trunk.conv1.weight" in "".join(state["extra"]["transfer_reference"])
+    assert (run_dir / "logs" / "train" / "scalars" / "train" / "loss_transfer_kl.csv").is_file()

@@ -1,0 +1,125 @@
+"""A KL penalty that holds the policy near the transferred one (beyond the paper)."""
+
+from __future__ import annotations
+
+import copy
+from collections.abc import Mapping
+from dataclasses import dataclass
+
+import torch
+from tensordict import TensorDict, TensorDictBase
+from tensordict.nn import ProbabilisticTensorDictSequential
+from tensordict.utils import NestedKey
+from torchrl.objectives import LossModule
+
+
+class TransferKLLoss(LossModule):
+    r"""The KL divergence from the transferred policy :math:`\pi_0` to the current one,
+    on the states of the batch, as the behaviour-cloning regularisers of DQfD and DAPG
+    keep a policy near its demonstrations:
+
+    .. math::
+        L^{KL} = c_t\, \frac{1}{N}\sum_{i=1}^{N} \sum_a \pi_0(a|s_i)
+            \big(\log \pi_0(a|s_i) - \log \pi_\theta(a|s_i)\big)
+
+    :math:`\pi_0` is a frozen copy of the actor taken by :meth:`set_reference` (after the
+    transfer; no gradient reaches it). :math:`c_t` is the buffer ``kl_coeff``, which a
+    schedule anneals (``loss.kl_coeff = 0.1``: TorchRL's in-place coefficient update;
+    ``transfer.kl_coeff`` and ``transfer.kl_decay_steps`` in the training config).
+    Added to :class:`~torchrl_saev.objectives.TBA3CLoss` on the A3C updates, it
+    penalises moving off the pre-trained policy in proportion to how far it moves.
+
+    Args:
+        actor_network: the policy, a :class:`~tensordict.nn.ProbabilisticTensorDictSequential`
+            whose distribution has ``logits`` (a categorical policy).
+
+    Keyword Args:
+        kl_coeff: :math:`c`, the starting coefficient (``>= 0``).
+
+    ``forward`` returns ``loss_transfer_kl`` (:math:`L^{KL}`) and ``transfer_kl`` (the
+    unscaled, detached mean KL, for logging).
+
+    Examples:
+        >>> import torch
+        >>> from tensordict import TensorDict
+        >>> from tensordict.nn import TensorDictModule
+        >>> from torch import nn
+        >>> from torch.distributions import Categorical
+        >>> from torchrl.modules import ProbabilisticActor
+        >>> from torchrl_saev.objectives import TransferKLLoss
+        >>> actor = ProbabilisticActor(
+        ...     TensorDictModule(nn.Linear(4, 3), in_keys=["observation"], out_keys=["logits"]),
+        ...     in_keys=["logits"], distribution_class=Categorical)
+        >>> loss = TransferKLLoss(actor, kl_coeff=0.5)
+        >>> loss.set_reference()  # the policy as it is now is pi_0
+        >>> batch = TensorDict({"observation": torch.randn(8, 4)}, [8])
+        >>> float(loss(batch)["loss_transfer_kl"])  # no move yet: no penalty
+        0.0
+        >>> with torch.no_grad():
+        ...     actor.module[0].module.bias.add_(torch.tensor([1.0, 0.0, -1.0]))
+        >>> out = loss(batch)
+        >>> bool(out["loss_transfer_kl"] > 0)
+        True
+        >>> out["loss_transfer_kl"].backward()
+    """
+
+    @dataclass
+    class _AcceptedKeys:
+        """Configurable tensordict keys, set with ``loss.set_keys(name=key)``.
+
+        Attributes:
+            logits: where the actor writes its logits. Defaults to ``"logits"``.
+        """
+
+        logits: NestedKey = "logits"
+
+    default_keys = _AcceptedKeys
+    tensor_keys: _AcceptedKeys
+    _schedulable_buffers = frozenset({"kl_coeff"})
+
+    def __init__(self, actor_network: ProbabilisticTensorDictSequential, *, kl_coeff: float = 1.0):
+        if kl_coeff < 0:
+            raise ValueError(f"TransferKLLoss: kl_coeff must be >= 0, got {kl_coeff}")
+        super().__init__()
+        self.actor_network = actor_network
+        # a module of its own, not a parameter of the loss: the optimizer must not see it
+        self._reference = [copy.deepcopy(actor_network).requires_grad_(False)]
+        self.register_coeff_buffer("kl_coeff", kl_coeff)
+
+    @property
+    def functional(self) -> bool:
+        return False
+
+    @property
+    def in_keys(self) -> list[NestedKey]:
+        return list(self.actor_network.in_keys)
+
+    @property
+    def out_keys(self) -> list[str]:
+        return ["loss_transfer_kl", "transfer_kl"]
+
+    @property
+    def reference(self) -> ProbabilisticTensorDictSequential:
+        return self._reference[0]
+
+    def set_reference(self, state: Mapping[str, torch.Tensor] | None = None) -> None:
+        """:math:`\\pi_0` becomes the actor as it is now, or the state ``state`` (one that
+        :meth:`reference_state` returned, e.g. from a checkpoint)."""
+        source = self.actor_network.state_dict() if state is None else state
+        self.reference.load_state_dict(source)
+
+    def reference_state(self) -> dict[str, torch.Tensor]:
+        return {k: v.detach().clone() for k, v in self.reference.state_dict().items()}
+
+    def _logits(self, network, tensordict: TensorDictBase) -> torch.Tensor:
+        out = network(tensordict.select(*self.in_keys).copy())
+        return out.get(self.tensor_keys.logits)
+
+    def forward(self, tensordict: TensorDictBase) -> TensorDictBase:
+        with torch.no_grad():
+            reference_logp = self._logits(self.reference, tensordict).log_softmax(-1)
+        logp = self._logits(self.actor_network, tensordict).log_softmax(-1)
+        kl = (reference_logp.exp() * (reference_logp - logp)).sum(-1).mean()
+        return TensorDict(
+            {"loss_transfer_kl": self.kl_coeff * kl, "transfer_kl": kl.detach()}, batch_size=[]
+        )
