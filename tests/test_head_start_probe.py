@@ -36,9 +36,7 @@ def make_probe(tmp_path, interval=100):
     names = [n for n, _ in network.named_parameters()]
     params = list(network.parameters())
     shared = SharedParameters(params, RMSpropTF(params, lr=0.01, eps=1e-4), max_grad_norm=None)
-    states = TensorDict(
-        {"pixels": torch.randn(32, 4), "action": torch.randint(3, (32,))}, [32]
-    )
+    states = TensorDict({"pixels": torch.randn(32, 4), "action": torch.randint(3, (32,))}, [32])
     probe = HeadStartProbe(network, shared, names, states, tmp_path / "head_start.csv", interval)
     probe.attach()
     return network, shared, states, probe
