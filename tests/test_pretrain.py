@@ -110,8 +110,18 @@ def test_run_pretraining_checkpoints_caches_and_transfers(tmp_path, monkeypatch)
     last = load_checkpoint(tmp_path / "run" / "pretrain" / "last.pt")
     assert last["optimizer"]["state"] and last["update"] == 4
     scalars = tmp_path / "run" / "logs" / "pretrain" / "scalars"
-    assert (scalars / "train" / "loss_reconstruction.csv").read_text().count("\n") == 2
+    logged = (scalars / "train" / "loss_reconstruction.csv").read_text().split()
+    assert len(logged) == 2
     assert (scalars / "holdout" / "accuracy.csv").is_file()
+    # the figure's values are the logged ones, kept in the checkpoint
+    history = last["history"]
+    assert [u for u, _ in history["train/loss_reconstruction"]] == [2, 4]
+    for (update, value), line in zip(history["train/loss_reconstruction"], logged, strict=True):
+        assert line.split(",")[0] == str(update)
+        assert value == pytest.approx(float(line.split(",")[1]))
+    assert [u for u, _ in history["holdout/accuracy"]] == [2, 4]
+    curves = tmp_path / "run" / "pretrain" / "curves.png"
+    assert curves.read_bytes()[:4] == b"\x89PNG"
     # a second run of the same configuration reuses the cache without training
     monkeypatch.setattr(pt_cache, "pretrain", lambda job: pytest.fail("pre-trained again"))
     assert run_pretraining(cfg) == path
@@ -121,7 +131,12 @@ def test_run_pretraining_checkpoints_caches_and_transfers(tmp_path, monkeypatch)
 
 
 def test_interrupted_run_resumes_to_the_same_weights(tmp_path, monkeypatch):
-    overrides = ("pretrain=sl_v", "pretrain.updates=6", "pretrain.checkpoint_interval=3")
+    overrides = (
+        "pretrain=sl_v",
+        "pretrain.updates=6",
+        "pretrain.checkpoint_interval=3",
+        "pretrain.log_interval=1",
+    )
     straight = load_checkpoint(pretrain(config(tmp_path / "a", *overrides)))
     cfg = config(tmp_path / "b", *overrides)
     calls = {"n": 0}
@@ -142,6 +157,9 @@ def test_interrupted_run_resumes_to_the_same_weights(tmp_path, monkeypatch):
     assert resumed["update"] == 6
     for key, value in straight["network"].items():
         assert torch.equal(value, resumed["network"][key]), key
+    # the curves hold each update once: 1-3 from before the crash, 4-6 after the resume
+    assert resumed["history"]["train/loss"] == straight["history"]["train/loss"]
+    assert [u for u, _ in resumed["history"]["train/loss"]] == [1, 2, 3, 4, 5, 6]
     # another configuration must not continue this run's checkpoint
     with pytest.raises(ValueError, match="another pre-training configuration"):
         pretrain(config(tmp_path / "b", *overrides, "pretrain.lr=1e-3"))

@@ -31,6 +31,8 @@ from torchrl_saev.reporting import (
     summarise_runs,
 )
 from torchrl_saev.reporting.runs import testing_protocol as protocol_of
+from torchrl_saev.reporting.training_log import plot_training_log
+from torchrl_saev.run_dir import RunDir
 
 HEADER = "step,score,games,wall_time"
 CONF = Path(__file__).resolve().parents[1] / "conf"
@@ -388,3 +390,34 @@ def test_per_game_figures_and_the_testing_protocol(tmp_path: Path) -> None:
     outputs = build_report([sweep], tmp_path / "out", per_game=True)
     names = [p.name for p in outputs.figures]
     assert names == ["curves.png", "curves_MsPacman.png", "curves_Pong.png"]
+
+
+def write_training_log(run: Path, name: str, points: list[tuple[int, float]]) -> None:
+    path = run / "logs" / "train" / "scalars" / f"{name}.csv"
+    path.parent.mkdir(parents=True, exist_ok=True)
+    path.write_text("".join(f"{s},{v}\n" for s, v in points))
+
+
+def test_report_draws_each_runs_speed_and_sil_share(tmp_path: Path, two_seeds: Path) -> None:
+    fast, slow = sorted(two_seeds.iterdir())
+    write_training_log(fast, "train/steps_per_s", [(10, 300.0), (20, 310.0)])
+    write_training_log(fast, "sil/sample_ratio", [(10, 1.5), (20, 1.4)])
+    write_training_log(slow, "train/steps_per_s", [(10, 90.0), (20, 80.0), (30, 85.0)])
+    outputs = build_report([two_seeds], tmp_path / "out")
+    assert tmp_path / "out" / "training.png" in outputs.figures
+
+    fig = plot_training_log([RunDir(fast), RunDir(slow)])
+    speed, ratio = fig.axes
+    assert speed.get_title() == "agent steps/s" and ratio.get_title() == "SIL:A3C samples"
+    assert [line.get_label() for line in speed.lines] == [fast.name, slow.name]
+    np.testing.assert_allclose(speed.lines[1].get_ydata(), [90.0, 80.0, 85.0])
+    (line,) = ratio.lines  # the slow run has no SIL log: no line, no error
+    np.testing.assert_allclose(line.get_xdata(), [10, 20])
+    np.testing.assert_allclose(line.get_ydata(), [1.5, 1.4])
+
+
+def test_no_training_log_no_training_figure(tmp_path: Path, two_seeds: Path) -> None:
+    assert plot_training_log(RunDir(p) for p in two_seeds.iterdir()) is None
+    outputs = build_report([two_seeds], tmp_path / "out")
+    assert not (tmp_path / "out" / "training.png").exists()
+    assert all(p.name != "training.png" for p in outputs.figures)

@@ -3,8 +3,10 @@
 Finds every run under the given directories, draws testing score against training steps (one
 line per method: mean over seeds, band of one std; one panel per game) into ``curves.png``
 (every method) and ``fig1_baselines.png``, ``fig2_pretrain_all.png``,
-``fig3_pretrain_no_fc.png`` (the paper's figures whose methods are present), ``.svg`` too
-with ``--svg``, and writes ``results.md`` comparing the methods at equal step budgets.
+``fig3_pretrain_no_fc.png`` (the paper's figures whose methods are present), beside them
+``training.png`` (each run's agent steps/s and SIL:A3C sample ratio over time, from its
+CSV training log), ``.svg`` too with ``--svg``, and writes ``results.md`` comparing the
+methods at equal step budgets.
 
 ``--status`` lists where each job of a sweep stands instead
 (:mod:`torchrl_saev.reporting.status`).
@@ -31,6 +33,8 @@ from torchrl_saev.reporting import (
 )
 from torchrl_saev.reporting.runs import testing_protocol
 from torchrl_saev.reporting.status import format_status, sweep_status
+from torchrl_saev.reporting.training_log import plot_training_log
+from torchrl_saev.run_dir import RunDir
 
 _SUFFIXES = {"k": 1e3, "m": 1e6, "g": 1e9}
 
@@ -83,6 +87,9 @@ def build_report(
     for game in sorted({c.game for c in curves}) if per_game else ():
         mine = [c for c in curves if c.game == game]
         figures += save_figure(plot_curves(mine, note=note), out, f"curves_{game}", svg=svg)
+    training = plot_training_log(RunDir(r.path) for r in runs)
+    if training is not None:
+        figures += save_figure(training, out, "training", svg=svg)
     table = out / "results.md"
     table.write_text(markdown_table(summarise_runs(runs, steps, threshold), steps, threshold))
     return ReportOutputs(figures=figures, table=table, skipped=skipped)

@@ -7,6 +7,7 @@
 ``<run_dir>/checkpoints/memory``     the SIL memory of the last checkpoint (one file)
 ``<run_dir>/logs/``                  TorchRL logger output, CSV or TensorBoard (``logger.dir``)
 ``<run_dir>/pretrain/last.pt``       the resumable pre-training checkpoint
+``<run_dir>/pretrain/curves.png``    its loss terms and accuracy against updates
 ``<run_dir>/resume_history.yaml``    the settings each resume changed
 ``<run_dir>/failed.txt``             the traceback of the error that stopped the run
 ``<run_dir>/provenance.yaml``        each start's command, commit, machine and versions
@@ -76,6 +77,10 @@ class RunDir:
     @property
     def pretrain_checkpoint(self) -> Path:
         return self.path / "pretrain" / "last.pt"
+
+    @property
+    def pretrain_curves(self) -> Path:
+        return self.path / "pretrain" / "curves.png"
 
     @property
     def resume_history(self) -> Path:

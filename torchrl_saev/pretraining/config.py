@@ -151,5 +151,10 @@ class PretrainJob:
         return RunDir(self.run_dir).pretrain_checkpoint
 
     @property
+    def curves_path(self) -> Path:
+        """The figure of the logged values, ``<run_dir>/pretrain/curves.png``."""
+        return RunDir(self.run_dir).pretrain_curves
+
+    @property
     def log_dir(self) -> Path:
         return RunDir(self.run_dir).logs if self.logger_dir is None else Path(self.logger_dir)

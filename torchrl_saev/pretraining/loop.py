@@ -28,6 +28,7 @@ from torchrl_saev.models.decoder import make_decoder
 from torchrl_saev.objectives.common import total_loss
 from torchrl_saev.objectives.saev import SAEVLoss
 from torchrl_saev.pretraining.config import PretrainJob
+from torchrl_saev.pretraining.curves import PretrainHistory, plot_pretraining
 from torchrl_saev.pretraining.data import DemoData, build_data, make_sampler
 
 log = logging.getLogger("torchrl_saev.pretrain")
@@ -155,19 +156,24 @@ def make_logger(job: PretrainJob, state: dict | None) -> Logger | None:
     )
 
 
-def log_scalars(logger: Logger | None, prefix: str, values: dict, step: int) -> None:
+def log_scalars(
+    logger: Logger | None, history: PretrainHistory, prefix: str, values: dict, step: int
+) -> None:
+    history.add(prefix, values, step)
     if logger is None:
         return
     for key, value in values.items():
         logger.log_scalar(f"{prefix}/{key}", float(value), step=step)
 
 
-def _resume(job: PretrainJob, trainer: Pretrainer) -> tuple[int, dict | None, float]:
-    """The update count, logger state and wall time of ``job``'s ``last.pt``, restored
-    into ``trainer``; ``(0, None, 0.0)`` when there is none yet."""
+def _resume(
+    job: PretrainJob, trainer: Pretrainer
+) -> tuple[int, dict | None, float, PretrainHistory]:
+    """The update count, logger state, wall time and logged values of ``job``'s
+    ``last.pt``, restored into ``trainer``; nothing done yet when there is none."""
     path = job.progress_path
     if not path.is_file():
-        return 0, None, 0.0
+        return 0, None, 0.0, PretrainHistory()
     state = load_checkpoint(path)
     if state.get("key") != job.key():
         raise ValueError(
@@ -176,23 +182,32 @@ def _resume(job: PretrainJob, trainer: Pretrainer) -> tuple[int, dict | None, fl
         )
     update = restore(trainer, state)
     log.info("resumed pre-training from %s at update %d", path, update)
-    return update, state.get("logger"), float(state.get("wall_time", 0.0))
+    # saved with the checkpoint: the values up to its update, none after
+    history = PretrainHistory(state.get("history"))
+    return update, state.get("logger"), float(state.get("wall_time", 0.0)), history
 
 
 def _log_progress(
-    job: PretrainJob, data: DemoData, trainer: Pretrainer, logger, bar, update: int, out
+    job: PretrainJob,
+    data: DemoData,
+    trainer: Pretrainer,
+    logger,
+    history: PretrainHistory,
+    bar,
+    update: int,
+    out,
 ) -> None:
     p = job.settings
     last = update == p.updates
     if update % p.log_interval == 0 or last:
-        log_scalars(logger, "train", dict(out.items()), update)
+        log_scalars(logger, history, "train", dict(out.items()), update)
         bar.set_postfix(
             loss=f"{float(out['loss']):.4g}",
             acc=f"{float(out.get('accuracy', float('nan'))):.3f}",
         )
     if data.holdout is not None and (update % p.eval_interval == 0 or last):
         held = evaluate(trainer, data.holdout, job.device)
-        log_scalars(logger, "holdout", held, update)
+        log_scalars(logger, history, "holdout", held, update)
         log.info(
             "update %d held-out: %s",
             update,
@@ -207,7 +222,7 @@ def pretrain(job: PretrainJob) -> Path:
     torch.manual_seed(job.seed)
     data = build_data(job)
     trainer = build_pretrainer(job, data.num_actions)
-    update, logger_state, wall_offset = _resume(job, trainer)
+    update, logger_state, wall_offset, history = _resume(job, trainer)
     started = time.time()
     logger = make_logger(job, logger_state)
     sampler = make_sampler(data.train, p.batch_size)
@@ -228,10 +243,12 @@ def pretrain(job: PretrainJob) -> Path:
     )
     for update in bar:
         out = update_step(trainer, sampler.sample().to(job.device))
-        _log_progress(job, data, trainer, logger, bar, update, out)
+        _log_progress(job, data, trainer, logger, history, bar, update, out)
         if update % p.checkpoint_interval == 0 or update == p.updates:
             wall = wall_offset + time.time() - started
             state = checkpoint_state(job, trainer, update, data.num_actions, logger, wall)
+            state["history"] = history.state_dict()
             save_checkpoint(state, job.progress_path)
+            plot_pretraining(history, job.curves_path, title=f"pre-training {p.label or p.name}")
     bar.close()
     return job.progress_path

@@ -39,6 +39,7 @@ from torchrl_saev.reporting.runs import (
     read_scalar,
     read_scores,
 )
+from torchrl_saev.reporting.training_log import training_scalars
 from torchrl_saev.run_dir import RunDir
 
 SUMMARY = "summary.yaml"
@@ -46,13 +47,6 @@ PRETRAIN_HEADER = ("game", "pretraining", "updates", "accuracy", "losses", "wall
 #: the last logged points averaged for a pre-training's "final" numbers (its log lines
 #: are single minibatches of 32, too noisy alone)
 FINAL_POINTS = 10
-
-
-def _scalars(run: RunDir, name: str) -> list[tuple[int, float]]:
-    config = OmegaConf.load(run.config)
-    configured = OmegaConf.select(config, "logger.dir", default=None)
-    logs = Path(configured) if configured and Path(configured).is_dir() else run.logs
-    return read_scalar(logs / "train" / "scalars" / f"{name}.csv")
 
 
 def _command(run: RunDir) -> str:
@@ -65,8 +59,8 @@ def _command(run: RunDir) -> str:
 def run_summary(run: RunDir) -> dict:
     """A run's agent steps/s (median of its logged windows), last SIL:A3C sample ratio,
     wall time and steps at its last testing score, and its command."""
-    speeds = [v for _, v in _scalars(run, "train/steps_per_s")]
-    ratio = _scalars(run, "sil/sample_ratio")
+    speeds = [v for _, v in training_scalars(run, "train/steps_per_s")]
+    ratio = training_scalars(run, "sil/sample_ratio")
     with open(run.scores, newline="") as f:
         rows = [r for r in csv.DictReader(f) if None not in r.values()]
     return {

@@ -28,9 +28,9 @@ from torchrl_saev.reporting.runs import (
     ReportError,
     format_steps,
     read_config,
-    read_scalar,
     read_scores,
 )
+from torchrl_saev.reporting.training_log import training_scalars
 from torchrl_saev.run_dir import RunDir
 
 #: a checkpoint may be this many testing intervals late before the job counts as stale
@@ -53,17 +53,6 @@ class JobStatus:
     eta_s: float | None
 
 
-def _last_row(path: Path) -> tuple[int, float] | None:
-    """The last complete ``step,value`` row of a TorchRL CSV scalar file."""
-    rows = read_scalar(path)
-    return rows[-1] if rows else None
-
-
-def _logger_dir(run: RunDir, config) -> Path:
-    configured = OmegaConf.select(config, "logger.dir", default=None)
-    return Path(configured) if configured else run.logs
-
-
 def job_status(run: RunDir, now: float | None = None) -> JobStatus:
     """The status of the job in ``run`` at time ``now`` (default: now)."""
     now = time.time() if now is None else now
@@ -72,7 +61,8 @@ def job_status(run: RunDir, now: float | None = None) -> JobStatus:
     total = int(OmegaConf.select(config, "total_steps"))
     interval = int(OmegaConf.select(config, "eval.interval"))
     steps, scores = read_scores(run.scores) if run.scores.is_file() else ([], [])
-    speed = _last_row(_logger_dir(run, config) / "train" / "scalars" / "train" / "steps_per_s.csv")
+    speeds = training_scalars(run, "train/steps_per_s")
+    speed = speeds[-1] if speeds else None
     step = max([int(s) for s in steps] + ([speed[0]] if speed else []) + [0])
     rate = speed[1] if speed else None
     if len(steps) and steps[-1] >= total:
