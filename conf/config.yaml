@@ -60,9 +60,16 @@ eval:
                             # while training goes on; false: in the trainer's thread, blocking
 
 logger:
-  backend: csv              # csv | tensorboard
-  dir: ${run_dir}/logs      # TorchRL logger output (<dir>/train/scalars/...)
+  backend: csv              # csv | tensorboard | wandb | mlflow (the last three: the extras
+                            # torchrl_saev[tensorboard], [wandb], [mlflow])
+  dir: ${run_dir}/logs      # TorchRL logger output: <dir>/train/scalars/... (csv),
+                            # <dir>/train (tensorboard), <dir>/wandb, <dir>/mlflow.db
   log_interval: 10_000      # agent steps between training log lines
+  project: torchrl_saev     # W&B project, MLflow experiment
+  run_name: null            # W&B / MLflow run name; null: the run directory's name
+                            # (the pre-training's run: <name>-pretrain)
+  mode: online              # W&B: online or offline (`wandb sync <dir>/wandb/offline-run-*`)
+  tracking_uri: null        # MLflow; null: sqlite:///<dir>/mlflow.db
 
 checkpoint:
   keep_memory: true         # save the SIL memory with each checkpoint

@@ -77,7 +77,7 @@ def test_the_shipped_configs_pass(tmp_path):
             "pretrain.reconstruction_reduction=max: expected mean or sum",
         ),
         (["pretrain=sl", "game=Breakout"], "demos.episodes=None: the paper has no"),
-        (["logger.backend=wandb"], "logger.backend=wandb: expected csv or tensorboard"),
+        (["logger.backend=neptune"], "logger.backend=neptune: expected csv, tensorboard, wandb or"),
     ],
 )
 def test_a_bad_setting_is_named_with_its_value_and_what_is_allowed(tmp_path, overrides, expected):

@@ -27,6 +27,7 @@ from torchrl_saev.cli_errors import reported_errors, take_verbose_flag
 from torchrl_saev.data import demo_episodes
 from torchrl_saev.data.sources import canonical_source
 from torchrl_saev.envs.games import resolve_game
+from torchrl_saev.loggers import LoggerSettings
 from torchrl_saev.packaged_conf import CONFIG_PATH
 from torchrl_saev.pretraining import DemoSource, PretrainJob, PretrainSettings, run_pretraining
 from torchrl_saev.return_space import ReturnSpace
@@ -69,8 +70,9 @@ def pretrain_job(cfg: DictConfig) -> PretrainJob:
         frame_stack=int(cfg.env.frame_stack),
         device=str(cfg.device),
         run_dir=str(run_dir_of(cfg)),
-        logger_backend=cfg.logger.backend or None,
-        logger_dir=str(cfg.logger.dir),
+        logger=from_mapping(
+            LoggerSettings, OmegaConf.to_container(cfg.logger, resolve=True), prefix="logger."
+        ),
         config=OmegaConf.to_container(cfg, resolve=True),
     )
 

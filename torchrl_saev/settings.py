@@ -12,7 +12,6 @@ bypass the config (``actors_per_worker``, :class:`~torchrl_saev.training.trainer
 
 from __future__ import annotations
 
-import importlib.util
 import tempfile
 from collections.abc import Callable
 from pathlib import Path
@@ -22,13 +21,14 @@ from omegaconf import DictConfig, OmegaConf
 
 from torchrl_saev.data.selection import demo_episodes
 from torchrl_saev.envs.games import UnknownGameError, resolve_game
+from torchrl_saev.loggers import LoggerSettings, logger_problems
 from torchrl_saev.pretraining.config import settings_problems
 from torchrl_saev.training.collector import actors_per_worker
 from torchrl_saev.training.optim import OPTIMIZERS
 from torchrl_saev.training.sil_learner import SIL_MODES
 from torchrl_saev.transfer import NORMALIZE_FC2, TRANSFER_LAYERS
+from torchrl_saev.typed_config import from_mapping
 
-LOGGER_BACKENDS = ("csv", "tensorboard")
 PRETRAIN_OPTIONS = ("sl", "sl_v", "sl_v_ae", "ae")
 
 
@@ -143,20 +143,12 @@ def run_dir_problem(key: str, path: object) -> str | None:
     return None
 
 
-def logger_problem(backend: object, *, optional: bool = False) -> str | None:
-    """Why ``logger.backend`` cannot log; ``optional``: null turns the logger off."""
-    if optional and not backend:
-        return None
-    if backend not in LOGGER_BACKENDS:
-        allowed = " or ".join(LOGGER_BACKENDS) + (" (or null: no logger)" if optional else "")
-        return f"logger.backend={backend}: expected {allowed}"
-    # TorchRL's TensorboardLogger imports it only when the first logger is made
-    if backend == "tensorboard" and importlib.util.find_spec("tensorboard") is None:
-        return (
-            "logger.backend=tensorboard: the tensorboard package is not installed; "
-            "pip install 'torchrl_saev[tensorboard]' (or use logger.backend=csv)"
-        )
-    return None
+def logger_config_problems(cfg: DictConfig, *, optional: bool = False) -> list[str]:
+    """Why ``logger.*`` cannot log (:func:`torchrl_saev.loggers.logger_problems`);
+    ``optional``: null turns the logger off."""
+    mapping = OmegaConf.to_container(cfg.logger, resolve=True)
+    settings = from_mapping(LoggerSettings, mapping, prefix="logger.")
+    return logger_problems(settings, optional=optional)
 
 
 def game_problem(cfg: DictConfig) -> str | None:
@@ -224,7 +216,7 @@ def check_settings(cfg: DictConfig) -> None:
         problems,
         device_problem("device", cfg.device),
         device_problem("collector.device", cfg.collector.device),
-        logger_problem(cfg.logger.backend),
+        *logger_config_problems(cfg),
         run_dir_problem("run_dir", cfg.run_dir),
     )
     raise_problems(problems)
@@ -242,7 +234,7 @@ def check_pretrain_settings(cfg: DictConfig) -> None:
         problems,
         game,
         device_problem("device", cfg.device),
-        logger_problem(cfg.logger.backend, optional=True),
+        *logger_config_problems(cfg, optional=True),
         run_dir_problem("resume" if cfg.get("resume") else "run_dir", run_dir_of(cfg)),
     )
     raise_problems(problems)

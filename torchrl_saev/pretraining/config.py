@@ -9,6 +9,7 @@ from dataclasses import asdict, dataclass, field
 from pathlib import Path
 from typing import Any
 
+from torchrl_saev.loggers import LoggerSettings
 from torchrl_saev.objectives.saev import REDUCTIONS
 from torchrl_saev.return_space import ReturnSpace
 from torchrl_saev.run_dir import RunDir
@@ -106,8 +107,9 @@ class PretrainJob:
     """One pre-training: :class:`PretrainSettings` on :class:`DemoSource`, its value head
     learning returns in ``return_space`` (the A3C learner's after transfer).
 
-    ``run_dir`` holds its resumable ``pretrain/last.pt``; ``logger_dir`` (default
-    ``<run_dir>/logs``) the TorchRL logger's ``pretrain`` experiment; ``config`` is
+    ``run_dir`` holds its resumable ``pretrain/last.pt``; ``logger`` (``logger.*``, its
+    ``dir`` by default ``<run_dir>/logs``) is the TorchRL logger of its ``pretrain``
+    experiment (a null ``backend``: none); ``config`` is
     the whole configuration as plain data, stored in the checkpoint so that
     ``python -m torchrl_saev.pretrain resume=<run_dir>`` continues it.
     """
@@ -120,8 +122,7 @@ class PretrainJob:
     frame_stack: int = 4
     device: str = "cpu"
     run_dir: str = "."
-    logger_backend: str | None = "csv"
-    logger_dir: str | None = None
+    logger: LoggerSettings = field(default_factory=LoggerSettings)
     config: dict[str, Any] = field(default_factory=dict)
 
     @property
@@ -157,4 +158,4 @@ class PretrainJob:
 
     @property
     def log_dir(self) -> Path:
-        return RunDir(self.run_dir).logs if self.logger_dir is None else Path(self.logger_dir)
+        return RunDir(self.run_dir).logs if self.logger.dir is None else Path(self.logger.dir)

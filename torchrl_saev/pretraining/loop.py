@@ -19,9 +19,10 @@ from typing import Any
 
 import torch
 from tensordict import TensorDict, TensorDictBase
-from torchrl.record.loggers import Logger, get_logger
+from torchrl.record.loggers import Logger
 from tqdm import tqdm
 
+from torchrl_saev import loggers
 from torchrl_saev.checkpoint import load_checkpoint, save_checkpoint
 from torchrl_saev.models import A3CModules, make_a3c_modules
 from torchrl_saev.models.decoder import make_decoder
@@ -146,14 +147,16 @@ def restore(trainer: Pretrainer, state: dict[str, Any]) -> int:
 
 
 def make_logger(job: PretrainJob, state: dict | None) -> Logger | None:
-    if not job.logger_backend:
+    """The ``pretrain`` experiment's logger (none with a null ``logger.backend``),
+    continuing the checkpoint's ``state``; a fresh one logs the config as hyper-parameters."""
+    if not job.logger.backend:
         return None
-    return get_logger(
-        job.logger_backend,
-        logger_name=str(job.log_dir),
-        experiment_name="pretrain",
-        state_dict=state,
+    logger = loggers.make_logger(
+        job.logger, "pretrain", run_dir=job.run_dir, log_dir=job.log_dir, state=state
     )
+    if state is None:
+        loggers.log_hparams(logger, job.config)
+    return logger
 
 
 def log_scalars(
@@ -251,4 +254,8 @@ def pretrain(job: PretrainJob) -> Path:
             save_checkpoint(state, job.progress_path)
             plot_pretraining(history, job.curves_path, title=f"pre-training {p.label or p.name}")
     bar.close()
+    if logger is not None:
+        # its W&B / MLflow run ends here, not when the training that follows in this
+        # process exits
+        logger.close()
     return job.progress_path

@@ -10,6 +10,8 @@ from __future__ import annotations
 from dataclasses import dataclass, field
 from typing import Any
 
+from torchrl_saev.loggers import LoggerSettings
+
 
 @dataclass(frozen=True)
 class EnvConfig:
@@ -44,11 +46,11 @@ class EvalConfig:
 
 
 @dataclass(frozen=True)
-class LoggerConfig:
-    """``logger.*``: a TorchRL logger (``backend`` csv or tensorboard; ``None``: none)."""
+class LoggerConfig(LoggerSettings):
+    """``logger.*`` of training: the TorchRL logger of
+    :class:`~torchrl_saev.loggers.LoggerSettings` (csv, tensorboard, wandb or mlflow;
+    ``dir`` None: ``<run_dir>/logs``) and the agent steps between training log lines."""
 
-    backend: str | None = "csv"
-    dir: str | None = None  # None: <run_dir>/logs
     log_interval: int = 10_000
 
 

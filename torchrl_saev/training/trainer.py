@@ -15,11 +15,12 @@ from pathlib import Path
 import torch
 from omegaconf import OmegaConf
 from tensordict import TensorDictBase
-from torchrl.record.loggers import Logger, get_logger
+from torchrl.record.loggers import Logger
 from torchrl.record.loggers.tensorboard import TensorboardLogger
 from tqdm import tqdm
 
 from torchrl_saev.checkpoint import load_checkpoint, remove_stale_temps, save_checkpoint
+from torchrl_saev.loggers import log_hparams, make_logger
 from torchrl_saev.return_space import ReturnSpace
 from torchrl_saev.run_dir import RunDir
 from torchrl_saev.settings import loop_problems, raise_problems
@@ -222,19 +223,18 @@ class Trainer:
 
     # -- pieces of the loop ----------------------------------------------------
     def _make_logger(self) -> Logger:
-        state = self._logger_state
-        if state is not None:
-            # TorchRL's state names its directory, absolute, and get_logger prefers it
-            # to logger_name: a copied run would log into the original's logs/, and a
-            # new logger.dir would be ignored
-            state = {**state, "log_dir": str(self.logger_dir), "exp_name": "train"}
-        logger = get_logger(
-            self.config.logger.backend,
-            logger_name=str(self.logger_dir),
-            experiment_name="train",
-            state_dict=state,
+        """``logger.*``'s logger, continuing the checkpoint's (the same W&B or MLflow run);
+        a fresh run logs its config as hyper-parameters."""
+        logger = make_logger(
+            self.config.logger,
+            "train",
+            run_dir=self.run_dir.path,
+            log_dir=self.logger_dir,
+            state=self._logger_state,
         )
-        if self._resumed and isinstance(logger, TensorboardLogger):
+        if not self._resumed:
+            log_hparams(logger, self.config.config)
+        elif isinstance(logger, TensorboardLogger):
             # TorchRL opens its SummaryWriter without purge_step: reopen it so that
             # TensorBoard drops the events logged after the checkpoint
             from torch.utils.tensorboard import SummaryWriter
