@@ -53,7 +53,7 @@ game: MsPacman
 seed: 0
 total_steps: 1000000
 device: cpu
-resume: null
+resume: /work/evidence/sweep/MsPacman_sl_v_all_s0
 run_dir: /work/evidence/sweep/MsPacman_sl_v_all_s0
 env:
   input_size: 88
