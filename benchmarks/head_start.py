@@ -8,6 +8,7 @@ sizes), then prints one table. Variants change one thing each:
 
 - ``paper``: the paper's A3CTB+SIL, demonstrations in D;
 - ``no_sil``: A3CTB alone; ``sil_no_value``: SIL without its value term;
+  ``sil_value_authors``: SIL's value coefficient of the authors' code (0.01, the paper 0.5);
 - ``critic_coeff_0``: the A3C critic term off;
 - ``ms_held``: RMSProp's mean square held at 1 for the first ``--window`` steps (plain SGD);
 - ``lr_low``: the learning rate 10x lower for the first ``--window`` steps;
@@ -36,6 +37,7 @@ def variants(window: int, kl_coeff: float, kl_decay: int) -> dict[str, list[str]
         "paper": [],
         "no_sil": ["algo=a3ctb"],
         "sil_no_value": ["algo.sil.value_coeff=0"],
+        "sil_value_authors": ["algo.sil.value_coeff=0.01"],  # the authors' code's value
         "critic_coeff_0": ["loss.critic_coeff=0"],
         "ms_held": [f"transfer.hold_square_avg_steps={window}"],
         "lr_low": ["transfer.lr_scale=0.1", f"transfer.lr_scale_steps={window}"],
