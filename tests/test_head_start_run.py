@@ -22,6 +22,8 @@ def test_a_probed_run_with_critic_warmup_and_kl(tmp_path, demo_root):
         "algo=a3ctb_sil",
         "algo.sil.load_demos=true",
         f"demos.root={demo_root}",
+        "demos.download=false",
+        "demos.episodes=[2]",  # one of Pong's complete ones (id 1's pkl is not public)
         f"run_dir={run_dir}",
         "total_steps=1200",
         "transfer.critic_warmup=600",
