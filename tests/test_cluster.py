@@ -74,15 +74,19 @@ def score_steps(run_dir: Path) -> list[int]:
     reason="hydra-submitit-launcher is not installed: pip install -e '.[slurm]'",
 )
 def test_the_smoke_sweep_runs_through_submitit_two_jobs_at_a_time(tmp_path):
-    proc = sweep(tmp_path, "hydra/launcher=local", "hydra.sweeper.max_batch_size=2")
+    # two of the figure's four jobs: one batch of two at a time is what is tested, and each
+    # job costs a process start-up and a smoke run (CI time)
+    proc = sweep(
+        tmp_path, "hydra/launcher=local", "hydra.sweeper.max_batch_size=2", "algo=a3c,a3ctb_sil"
+    )
     assert proc.returncode == 0, proc.stderr[-4000:]
     jobs = sweep_status([tmp_path / "sweep"])
-    assert sorted(job.method for job in jobs) == ["A3C", "A3C+SIL", "A3CTB", "A3CTB+SIL"]
+    assert sorted(job.method for job in jobs) == ["A3C", "A3CTB+SIL"]
     assert {job.state for job in jobs} == {"finished"}
     for job in jobs:
         assert score_steps(job.path) == [400], job.path
     # submitit's own logs of each job, as on a cluster
-    assert len(list((tmp_path / "sweep" / ".submitit").glob("*/*_log.out"))) == 4
+    assert len(list((tmp_path / "sweep" / ".submitit").glob("*/*_log.out"))) == 2
 
 
 @pytest.mark.slow

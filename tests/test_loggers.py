@@ -154,6 +154,21 @@ def mlflow_store(log_dir: Path):
     return client, client.search_runs([experiment.experiment_id])
 
 
+def smoke_run(tmp_path, *logger: str):
+    """A 400-step smoke run with two testing scores, logging with ``logger``; its directory."""
+    run_dir = tmp_path / "run"
+    train(
+        "+exp=smoke",
+        f"run_dir={run_dir}",
+        "total_steps=400",
+        "eval.interval=200",
+        "eval.steps=100",
+        *logger,
+        cwd=tmp_path,
+    )
+    return run_dir
+
+
 def mlflow_scores(client, run) -> list[tuple[int, float]]:
     history = client.get_metric_history(run.info.run_id, "test/score")
     return [(m.step, m.value) for m in sorted(history, key=lambda m: m.timestamp)]
@@ -162,16 +177,7 @@ def mlflow_scores(client, run) -> list[tuple[int, float]]:
 @pytest.mark.slow
 def test_mlflow_records_the_scores_and_the_config_of_a_run(tmp_path):
     pytest.importorskip("mlflow", reason="the optional extra torchrl_saev[mlflow]")
-    run_dir = tmp_path / "run"
-    train(
-        "+exp=smoke",
-        f"run_dir={run_dir}",
-        "total_steps=400",
-        "eval.interval=200",
-        "eval.steps=100",
-        "logger.backend=mlflow",
-        cwd=tmp_path,
-    )
+    run_dir = smoke_run(tmp_path, "logger.backend=mlflow")
     client, (run,) = mlflow_store(run_dir / "logs")
     assert run.info.run_name == "run" and run.info.status == "FINISHED"
     assert [s for s, _ in csv_scores(run_dir)] == [200, 400]
@@ -283,17 +289,7 @@ def wandb_runs(log_dir: Path) -> list[dict]:
 @pytest.mark.slow
 def test_wandb_offline_records_the_scores_and_the_config_of_a_run(tmp_path):
     pytest.importorskip("wandb", reason="the optional extra torchrl_saev[wandb]")
-    run_dir = tmp_path / "run"
-    train(
-        "+exp=smoke",
-        f"run_dir={run_dir}",
-        "total_steps=400",
-        "eval.interval=200",
-        "eval.steps=100",
-        "logger.backend=wandb",
-        "logger.mode=offline",
-        cwd=tmp_path,
-    )
+    run_dir = smoke_run(tmp_path, "logger.backend=wandb", "logger.mode=offline")
     (run,) = wandb_runs(run_dir / "logs")
     assert run["name"] == "run" and run["ended"]
     assert [s for s, _ in csv_scores(run_dir)] == [200, 400]

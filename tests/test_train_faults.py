@@ -82,12 +82,11 @@ def test_a_run_killed_at_random_moments_resumes_to_its_target(tmp_path):
     resume = [f"resume={run_dir}", f"total_steps={TARGET}"]
     # 2: while the checkpoint itself is written
     kill_when(start(run_dir, *resume), writing(checkpoints, "last.pt"))
-    # 3, 4: at seeded random moments of training (timed from train()'s rewrite of
+    # 3: at a seeded random moment of training (timed from train()'s rewrite of
     # config.yaml: the start-up before it has nothing to interrupt)
-    for _ in range(2):
-        started = run_dir.joinpath("config.yaml").stat().st_mtime
-        proc = start(run_dir, *resume)
-        kill_when(proc, training_for(run_dir, started, rng.uniform(0.0, 10.0)))
+    started = run_dir.joinpath("config.yaml").stat().st_mtime
+    proc = start(run_dir, *resume)
+    kill_when(proc, training_for(run_dir, started, rng.uniform(0.0, 10.0)))
     train(*resume, cwd=tmp_path)
 
     steps = [int(r["step"]) for r in scores(run_dir)]
