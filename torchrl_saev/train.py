@@ -13,6 +13,7 @@ from __future__ import annotations
 import logging
 import sys
 import traceback
+from typing import TYPE_CHECKING
 
 import hydra
 import torch
@@ -51,6 +52,12 @@ from torchrl_saev.training.resume import (
     same_run_changes,
 )
 from torchrl_saev.typed_config import from_mapping
+
+if TYPE_CHECKING:  # the training modules load only when a run starts
+    from torchrl_saev.data import AtariHumanDemos
+    from torchrl_saev.training.head_start_probe import HeadStartProbe
+    from torchrl_saev.training.shared_parameters import SharedParameters
+    from torchrl_saev.training.trainer import TrainingParts
 
 log = logging.getLogger("torchrl_saev.train")
 
@@ -154,7 +161,7 @@ def transfer_pretrained(cfg: DictConfig, modules, space: ReturnSpace) -> list[st
     return copied
 
 
-def game_demonstrations(cfg: DictConfig):
+def game_demonstrations(cfg: DictConfig) -> AtariHumanDemos:
     """The game's human demonstrations from ``cfg.demos``."""
     from torchrl_saev.data import demo_episodes
     from torchrl_saev.data.sources import load_demo_source
@@ -214,7 +221,7 @@ def run(cfg: DictConfig):
     return trainer.train()
 
 
-def hold_transferred_policy(parts) -> None:
+def hold_transferred_policy(parts: TrainingParts) -> None:
     """Gives each :class:`~torchrl_saev.objectives.TransferKLLoss` its reference: the
     policy as transferred, kept in the checkpoints so that a resumed run holds the same."""
     for loss in parts.extra_losses:
@@ -226,7 +233,9 @@ def hold_transferred_policy(parts) -> None:
             loss.set_reference(state)
 
 
-def head_start_probe(cfg: DictConfig, parts, shared, probe: ProbeConfig):
+def head_start_probe(
+    cfg: DictConfig, parts: TrainingParts, shared: SharedParameters, probe: ProbeConfig
+) -> HeadStartProbe:
     """The ``transfer.probe`` on ``probe.states`` demonstration states spread evenly over
     the game's demonstrations; the policy it compares with is that of its first row (the
     transferred one when the run probes from its start), kept in the checkpoints."""
