@@ -27,6 +27,7 @@ from pathlib import Path
 
 import torch
 from tensordict import TensorDict
+from torchrl.record.loggers import Logger
 
 from torchrl_saev.training.shared_parameters import SharedParameters, StepRecord
 
@@ -163,7 +164,7 @@ class HeadStartProbe:
                 names += [f"{source}_{kind}_{layer}" for kind in ("grad", "update", "step")]
         return names
 
-    def after_batch(self, step: int, logger=None) -> None:
+    def after_batch(self, step: int, logger: Logger | None = None) -> None:
         """Writes a row (and logs it) when ``step`` has reached the next one's step."""
         if step < self.next_row:
             return
