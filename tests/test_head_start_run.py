@@ -7,6 +7,7 @@ import subprocess
 import sys
 
 import pytest
+import torch
 
 from torchrl_saev.checkpoint import load_checkpoint
 
@@ -51,5 +52,9 @@ def test_a_probed_run_with_critic_warmup_and_kl(tmp_path, demo_root):
 
     state = load_checkpoint(run_dir / "checkpoints" / "last.pt")
     assert state["extra"]["probe_reference_logp"].shape[0] == 64
-    assert "trunk.conv1.weight" in "".join(state["extra"]["transfer_reference"])
+    # the KL's reference is the policy of the start: conv1 as it was, not as trained since
+    reference = state["extra"]["transfer_reference"]
+    conv1 = next(v for k, v in reference.items() if k.endswith("conv1.weight"))
+    trained = state["network"]["trunk.conv1.weight"]
+    assert conv1.shape == trained.shape and not torch.equal(conv1, trained)
     assert (run_dir / "logs" / "train" / "scalars" / "train" / "loss_transfer_kl.csv").is_file()
