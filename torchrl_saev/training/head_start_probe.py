@@ -10,7 +10,8 @@ Every ``interval`` agent steps the probe writes one row of ``<run_dir>/head_star
   per layer the mean norm of the clipped gradient, the mean norm of the parameter
   change, and their ratio (the step size the optimizer gave that learner's gradients);
 - the quantiles of RMSProp's elementwise step ``lr / sqrt(ms + eps)`` on a fixed
-  sample of the parameters (one state for both learners: they share it).
+  sample of the parameters (one state for both learners: they share it). That is TF1's
+  step (``optim.kind=tf``); torch's RMSprop divides by ``sqrt(ms) + eps`` instead.
 
 It observes the steps of :class:`~torchrl_saev.training.shared_parameters.SharedParameters`,
 which then copy the parameters before each step: a probed run is slower, so its
