@@ -111,7 +111,7 @@ class HeadStartProbe:
 
     def observe(self, record: StepRecord) -> None:
         """Adds one step's per-layer gradient and change norms (called under the lock)."""
-        self._steps[record.source] = self._steps.get(record.source, 0) + 1
+        self._steps[record.source] += 1
         squares: dict[tuple[str, str], float] = defaultdict(float)
         for layer, grad, delta in zip(self.layers, record.grads, record.deltas, strict=True):
             if grad is None:
@@ -145,7 +145,7 @@ class HeadStartProbe:
             values.update(policy_stats(self._logits(), self.reference_logp, self.states["action"]))
             values.update(self.step_quantiles())
             for source in SOURCES:
-                steps = self._steps.get(source, 0)
+                steps = self._steps[source]
                 values[f"{source}_steps"] = steps
                 for layer in self.layer_names:
                     grad = self._sums[source, layer, "grad"] / max(steps, 1)
