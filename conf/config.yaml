@@ -58,6 +58,9 @@ eval:
                             # plays n games side by side sharing eval.steps (biased against long games)
   background: true          # play the test in its own process on a snapshot of that step's weights
                             # while training goes on; false: in the trainer's thread, blocking
+  video: false              # record each test's first game (raw RGB screens) as
+                            # videos/step_<N>_score_<S>.mp4, and to TensorBoard / W&B
+                            # (the extra torchrl_saev[video]; needs eval.num_envs=1)
 
 logger:
   backend: csv              # csv | tensorboard | wandb | mlflow (the last three: the extras

@@ -154,3 +154,18 @@ def test_demonstrations_notebook_on_one_episode_per_game(
     assert "AtariHumanDemos(game='MsPacman', states=1234, episodes=(1,)" in text
     assert re.search(r"^MsPacman +[\d,]+ +[\d,]+ +1,234 +1$", text, flags=re.M)
     assert images_in(notebook) == 4  # frames, one network input, actions, returns
+
+
+@pytest.mark.slow
+def test_inspect_notebook_draws_the_grid_of_fresh_pre_trainings(
+    tmp_path: Path, monkeypatch: pytest.MonkeyPatch, demo_root: Path, demo_cache: Path
+) -> None:
+    monkeypatch.setenv("TORCHRL_SAEV_DEMO_ROOT", str(demo_root))
+    monkeypatch.setenv("TORCHRL_SAEV_DEMO_CACHE", str(demo_cache))
+    notebook = run_notebook(
+        "04_inspect.ipynb", {"EPISODES": [2], "UPDATES": 5, "STATES": 2}, tmp_path
+    )
+    text = text_of(notebook)
+    assert "[SL]: sl/pretrain/last.pt" in text and "[SL+V+AE]: sl_v_ae/pretrain/last.pt" in text
+    assert "columns (labels read from the checkpoints): [SL] 5 updates, [SL+V+AE] 5 updates" in text
+    assert images_in(notebook) == 1  # the grid

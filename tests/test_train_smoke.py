@@ -38,6 +38,7 @@ def test_smoke_run_then_resume(tmp_path):
         "total_steps=1600",
         "eval.interval=800",
         "optim.anneal_steps=4000",
+        "eval.video=true",
         cwd=tmp_path,
     )
     rows = scores(run_dir)
@@ -57,6 +58,10 @@ def test_smoke_run_then_resume(tmp_path):
     assert not state["network"]["trunk.conv1.weight"].equal(first_weights)
     assert (run_dir / "logs").is_dir()
     assert (run_dir / "scores.png").stat().st_size > 0
+    # each test's first game, the resumed run's too (eval.video is kept on resume)
+    videos = list((run_dir / "videos").iterdir())
+    assert sorted(int(v.name.split("_")[1]) for v in videos) == [800, 1600, 2400]
+    assert all(v.name.endswith(".mp4") and ".part" not in v.name for v in videos)
 
 
 @pytest.mark.slow

@@ -1,8 +1,9 @@
 """The commands' error boundary: the library's own errors reach the user as one line.
 
-Every command (``train``, ``pretrain``, ``report``, ``demos``, ``record``) runs its work
-inside :func:`reported_errors`. An error of the library (a setting, a download, a
-checkpoint, the demonstrations, a resume, a transfer, a report) is printed as
+Every command (``train``, ``pretrain``, ``report``, ``demos``, ``record``, ``play``,
+``inspect``) runs its work inside :func:`reported_errors` or :func:`run_command`. An error
+of the library (a setting, a download, a checkpoint, the demonstrations, a resume, a
+transfer, a report, a missing extra) is printed as
 ``<command>: error: <message>`` on stderr, with what to do, and the command exits with
 code 2; a full disk ends a run that had started, with code 1. Hydra's traceback and its
 "Set the environment variable HYDRA_FULL_ERROR=1" hint are not shown, since the message
@@ -23,6 +24,7 @@ from torchrl_saev.data.cache import CacheError
 from torchrl_saev.data.download import DownloadError
 from torchrl_saev.data.errors import DemoDataError
 from torchrl_saev.envs.games import UnknownGameError
+from torchrl_saev.game_video import VideoUnavailable
 from torchrl_saev.reporting.runs import ReportError
 from torchrl_saev.return_space import ReturnSpaceError
 from torchrl_saev.settings import SettingsError
@@ -36,6 +38,7 @@ USER_ERRORS: dict[type[Exception], str] = {
     SettingsError: "",
     ConfigError: "",
     UnknownGameError: "",
+    VideoUnavailable: "",
     DownloadError: (
         "check the network, or download elsewhere and set demos.root= to the copy "
         "(python -m torchrl_saev.demos download --game <game> --root <dir>)"

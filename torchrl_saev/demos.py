@@ -121,7 +121,7 @@ def _parser() -> argparse.ArgumentParser:
     commands = parser.add_subparsers(dest="command", required=True)
     stats = commands.add_parser("stats", help="Table 1: scores, states and episodes per game")
     stats.add_argument("--game", nargs="+", default=None, help="games (default: all on disk)")
-    _add_loading_options(stats)
+    add_loading_options(stats)
     stats.add_argument("--json", action="store_true", help="print JSON instead of a table")
     stats.add_argument("--base-url", default=DEFAULT_URL, help="where --download fetches from")
     _add_download_parser(commands)
@@ -156,7 +156,7 @@ def _add_export_parser(commands) -> None:
     )
     export.add_argument("--format", required=True, choices=["minari"], help="the format")
     export.add_argument("--game", required=True, help="the game, e.g. Pong")
-    _add_loading_options(export)
+    add_loading_options(export)
     export.add_argument(
         "--dataset-id", default=None, help="Minari id (default atari_human_demo/<game>/human-v0)"
     )
@@ -169,8 +169,9 @@ def _add_export_parser(commands) -> None:
     export.add_argument("--force", action="store_true", help="replace a dataset of that id")
 
 
-def _add_loading_options(command) -> None:
-    """The options of the commands that load demonstrations (``stats``, ``export``)."""
+def add_loading_options(command: argparse.ArgumentParser) -> None:
+    """The options of the commands that load demonstrations (``stats``, ``export``,
+    ``python -m torchrl_saev.inspect``)."""
     command.add_argument("--root", type=Path, default=None, help="demonstrations root")
     command.add_argument(
         "--episodes",

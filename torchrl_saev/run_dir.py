@@ -12,6 +12,7 @@
 ``<run_dir>/failed.txt``             the traceback of the error that stopped the run
 ``<run_dir>/provenance.yaml``        each start's command, commit, machine and versions
 ``<run_dir>/head_start.csv``         the head-start measurements (``transfer.probe.interval``)
+``<run_dir>/videos/``                ``step_<N>_score_<S>.mp4``: a test's first game (eval.video)
 """
 
 from __future__ import annotations
@@ -81,6 +82,22 @@ class RunDir:
     @property
     def pretrain_curves(self) -> Path:
         return self.path / "pretrain" / "curves.png"
+
+    @property
+    def videos(self) -> Path:
+        return self.path / "videos"
+
+    def video(self, step: int, score: float) -> Path:
+        """The video of step ``step``'s test, whose recorded game scored ``score``."""
+        return self.videos / f"step_{step}_score_{score:g}.mp4"
+
+    def video_draft(self, step: int) -> Path:
+        """Where step ``step``'s video is written until the game is over."""
+        return self.videos / f"step_{step}.part.mp4"
+
+    def step_videos(self, step: int) -> list[Path]:
+        """The finished videos of step ``step`` (a test played again replaces its own)."""
+        return sorted(self.videos.glob(f"step_{step}_score_*.mp4"))
 
     @property
     def resume_history(self) -> Path:

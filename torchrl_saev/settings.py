@@ -21,6 +21,7 @@ from omegaconf import DictConfig, OmegaConf
 
 from torchrl_saev.data.selection import demo_episodes
 from torchrl_saev.envs.games import UnknownGameError, resolve_game
+from torchrl_saev.game_video import video_problem
 from torchrl_saev.loggers import LoggerSettings, logger_problems
 from torchrl_saev.pretraining.config import settings_problems
 from torchrl_saev.training.collector import actors_per_worker
@@ -93,6 +94,19 @@ def loop_problems(cfg: DictConfig) -> list[str]:
         except ValueError as err:
             problems.append(str(err))
     return problems
+
+
+def video_setting_problem(cfg: DictConfig) -> str | None:
+    """Why ``eval.video=true`` cannot record here, if it is set."""
+    if not OmegaConf.select(cfg, "eval.video", default=False):
+        return None
+    if OmegaConf.select(cfg, "eval.num_envs", default=1) != 1:
+        return (
+            f"eval.video=true: records the one-env testing player, "
+            f"got eval.num_envs={cfg.eval.num_envs} (set eval.num_envs=1)"
+        )
+    missing = video_problem()
+    return f"eval.video=true: {missing}" if missing else None
 
 
 def device_problem(key: str, value: object) -> str | None:
@@ -186,6 +200,7 @@ def check_settings(cfg: DictConfig) -> None:
     """
     problems = loop_problems(cfg)
     _positive_int(problems, cfg, "eval.num_envs", "testing games played side by side")
+    _add(problems, video_setting_problem(cfg))
     game = game_problem(cfg)
     _add(problems, game)
     sil = cfg.algo.sil

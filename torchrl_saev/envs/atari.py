@@ -188,6 +188,11 @@ class AtariFrames(gym.Wrapper):
         self._score += reward
         return reward
 
+    def screen(self) -> np.ndarray:
+        """The last step's raw RGB screen, ``[210, 160, 3]`` uint8: the max of its last two
+        frames, as the observation takes them (MsPacman's ghosts flicker)."""
+        return np.maximum(self._screens[0], self._screens[1])
+
     def _frame(self) -> np.ndarray:
         return resize_to_input(observe(self._screens[0], self._screens[1]), self._input_size)
 

@@ -20,6 +20,7 @@ import queue
 import time
 import traceback
 from dataclasses import dataclass
+from pathlib import Path
 from typing import Protocol
 
 import torch
@@ -27,6 +28,8 @@ import torch.multiprocessing as mp
 from tensordict.nn import TensorDictModuleBase
 from torch import nn
 
+from torchrl_saev.game_video import GameVideo
+from torchrl_saev.run_dir import RunDir
 from torchrl_saev.training.testing_score import TestingPlayer, TestingScore
 
 
@@ -41,19 +44,32 @@ class TestRequest:
     step: int
     wall_time: float
     steps: int
+    video_run: Path | None = None  # record the first game into this run's videos/
 
 
 @dataclass
 class TestResult:
     request: TestRequest
     score: TestingScore
-    seconds: float  # wall time of the play alone
+    seconds: float  # wall time of the play, the video's encoding included
+    video: Path | None = None
 
 
 def play(player: TestingPlayer, request: TestRequest) -> TestResult:
     start = time.perf_counter()
-    score = player.play(request.steps)
-    return TestResult(request, score, time.perf_counter() - start)
+    if request.video_run is None:
+        score = player.play(request.steps)
+        return TestResult(request, score, time.perf_counter() - start)
+    run = RunDir(request.video_run)
+    video = GameVideo(run.video_draft(request.step))
+    try:
+        score = player.play(request.steps, video)
+    finally:
+        video.close()
+    for earlier in run.step_videos(request.step):  # this step's test played again
+        earlier.unlink()
+    path = video.finish(run.video(request.step, video.score))
+    return TestResult(request, score, time.perf_counter() - start, path)
 
 
 class TestingFailed(RuntimeError):

@@ -36,13 +36,15 @@ class CollectorConfig:
 
 @dataclass(frozen=True)
 class EvalConfig:
-    """``eval.*``: a testing score of ``steps`` agent steps every ``interval`` steps."""
+    """``eval.*``: a testing score of ``steps`` agent steps every ``interval`` steps;
+    with ``video`` its first game is recorded into the run's ``videos/``."""
 
     interval: int = 1_000_000
     steps: int = 125_000
     at_start: bool = True
     num_envs: int = 1
     background: bool = True
+    video: bool = False
 
 
 @dataclass(frozen=True)

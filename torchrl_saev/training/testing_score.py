@@ -17,10 +17,13 @@ from dataclasses import dataclass
 from typing import Protocol
 
 import gymnasium as gym
+import numpy as np
 import torch
 from tensordict.nn import TensorDictModuleBase
 from torch import nn
 from torchrl.envs import EnvBase, ExplorationType, set_exploration_type
+
+from torchrl_saev.game_video import GameVideo
 
 
 @dataclass
@@ -67,8 +70,24 @@ def testing_score(
     return _score(finished, partial, rounds * env.batch_size.numel())
 
 
+def choose_action(
+    network: nn.Module, pixels: np.ndarray, generator: torch.Generator, greedy: bool = False
+) -> int:
+    """The action ``network`` takes on one stacked observation: sampled from its policy,
+    or its most probable one when ``greedy``."""
+    out = network(torch.from_numpy(pixels).unsqueeze(0))
+    logits = (out[0] if isinstance(out, tuple) else out).reshape(-1)
+    if greedy:
+        return int(logits.argmax())
+    return int(torch.multinomial(torch.softmax(logits, 0), 1, generator=generator))
+
+
 def play_gym_games(
-    env: gym.Env, network: nn.Module, steps: int, generator: torch.Generator
+    env: gym.Env,
+    network: nn.Module,
+    steps: int,
+    generator: torch.Generator,
+    video: GameVideo | None = None,
 ) -> TestingScore:
     """:func:`testing_score` on one gymnasium env, batch 1, with no tensordict in the loop.
 
@@ -76,22 +95,29 @@ def play_gym_games(
     :class:`~torchrl_saev.envs.atari.AtariFrames` does; ``network(pixels)`` returns the
     policy logits first (``(logits, value)`` for the paper's network). A life lost
     with episodic life ends the step's episode, not the game: the env's reset continues
-    the game.
+    the game. With ``video``, the first game's screens (``env.screen()``) go into it
+    until that game is over, or the steps run out.
     """
     finished: list[float] = []
     obs, info = env.reset()
+    if video is not None:
+        video.add(env.screen())
     with torch.inference_mode():
         for _ in range(steps):
-            out = network(torch.from_numpy(obs["pixels"]).unsqueeze(0))
-            logits = out[0] if isinstance(out, tuple) else out
-            probs = torch.softmax(logits.reshape(-1), 0)
-            action = int(torch.multinomial(probs, 1, generator=generator))
-            obs, _, terminated, truncated, info = env.step(action)
+            obs, _, terminated, truncated, info = env.step(
+                choose_action(network, obs["pixels"], generator)
+            )
+            if video is not None and video.recording:
+                video.add(env.screen())
             if bool(info["game_over"][0]):
                 finished.append(float(info["episode_score"][0]))
+                if video is not None and video.recording:
+                    video.end_game(finished[-1])
                 obs, info = env.reset()
             elif terminated or truncated:
                 obs, _ = env.reset()
+    if video is not None and video.recording:
+        video.end_game(float(info["episode_score"][0]))
     return _score(finished, float(info["episode_score"][0]), steps)
 
 
@@ -100,7 +126,7 @@ class TestingPlayer(Protocol):
 
     def load_state_dict(self, state: Mapping[str, torch.Tensor]) -> None: ...
 
-    def play(self, steps: int) -> TestingScore: ...
+    def play(self, steps: int, video: GameVideo | None = None) -> TestingScore: ...
 
 
 class GymTestingPlayer:
@@ -115,8 +141,8 @@ class GymTestingPlayer:
     def load_state_dict(self, state: Mapping[str, torch.Tensor]) -> None:
         self.network.load_state_dict(state)
 
-    def play(self, steps: int) -> TestingScore:
-        return play_gym_games(self.env, self.network, steps, self.generator)
+    def play(self, steps: int, video: GameVideo | None = None) -> TestingScore:
+        return play_gym_games(self.env, self.network, steps, self.generator, video)
 
 
 class TorchRLTestingPlayer:
@@ -140,7 +166,9 @@ class TorchRLTestingPlayer:
     def load_state_dict(self, state: Mapping[str, torch.Tensor]) -> None:
         self.network.load_state_dict(state)
 
-    def play(self, steps: int) -> TestingScore:
+    def play(self, steps: int, video: GameVideo | None = None) -> TestingScore:
+        if video is not None:
+            raise ValueError("eval.video records the one-env testing player: set eval.num_envs=1")
         return testing_score(
             self.env,
             self.policy,

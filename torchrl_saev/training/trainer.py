@@ -20,6 +20,7 @@ from torchrl.record.loggers.tensorboard import TensorboardLogger
 from tqdm import tqdm
 
 from torchrl_saev.checkpoint import load_checkpoint, remove_stale_temps, save_checkpoint
+from torchrl_saev.game_video import VideoLogging, takes_videos
 from torchrl_saev.loggers import log_hparams, make_logger
 from torchrl_saev.return_space import ReturnSpace
 from torchrl_saev.run_dir import RunDir
@@ -122,6 +123,7 @@ class Trainer:
         self.train_scores: list[float] = []
         self.logger: Logger | None = None
         self._logger_state: dict | None = None
+        self._video_logging: VideoLogging | None = None
         self._last_eval_step = -1
         # fixed here and stored: a resume with another total_steps keeps the schedule
         self.anneal_steps = config.optim.anneal_steps or config.total_steps
@@ -260,6 +262,10 @@ class Trainer:
                 result.seconds,
                 score.steps / max(result.seconds, 1e-9),
             )
+            if result.video is not None:
+                log.info("step %d: video %s", step, result.video)
+                if self._video_logging is not None:
+                    self._video_logging.submit(result.video, step)
         if results and self.on_scores is not None:
             try:
                 self.on_scores(self.run_dir)
@@ -288,6 +294,8 @@ class Trainer:
         config = self.config
         self.run_dir.write_config(config.config)
         self.logger = self._make_logger()
+        if config.eval.video and takes_videos(self.logger):
+            self._video_logging = VideoLogging(self.logger)
         self.testing = make_testing(
             self.parts.testing_spec(config.seed + 10_000),
             self.parts.network,
@@ -305,6 +313,8 @@ class Trainer:
             self._record(self.testing.wait())
         finally:
             self.testing.close()
+            if self._video_logging is not None:
+                self._video_logging.join()
         return self.last_score
 
     def _retest_checkpoint(self) -> None:
@@ -314,7 +324,8 @@ class Trainer:
             self._submit_test()
 
     def _submit_test(self) -> None:
-        request = TestRequest(self.step, self.wall_time(), self.config.eval.steps)
+        video_run = self.run_dir.path if self.config.eval.video else None
+        request = TestRequest(self.step, self.wall_time(), self.config.eval.steps, video_run)
         self.testing.submit(request, self.parts.network)
         self._last_eval_step = self.step
 
