@@ -64,7 +64,8 @@ CASES = {
         "train",
         ["+exp=smoke", "pretrain=sl", "pretrain.checkpoint={tmp}/garbage.pt"],
         {},
-        ["pretrain.checkpoint=", "garbage.pt"],
+        # torch's dozen lines of weights_only advice are not repeated
+        ["pretrain.checkpoint=", "garbage.pt", "(torch.load(weights_only=True) refused it)"],
     ),
     "pretrain-settings": ("pretrain", ["pretrain=none"], {}, ["pretrain=none"]),
     "pretrain-resume": ("pretrain", ["resume={tmp}/no_run"], {}, ["does not exist"]),

@@ -99,4 +99,18 @@ def load_checkpoint(path: str | os.PathLike, map_location: str | torch.device = 
     try:
         return torch.load(path, map_location=map_location, weights_only=True)
     except Exception as err:  # torch raises several types for a torn or foreign file
-        raise CheckpointError(f"checkpoint {path} cannot be read: {err}") from err
+        raise CheckpointError(f"checkpoint {path} cannot be read: {read_failure(err)}") from err
+
+
+def read_failure(err: BaseException) -> str:
+    """Why ``torch.load`` failed, in a few words: its weights-only refusal is a dozen
+    lines of advice about ``weights_only=False``, which must not be followed for a file
+    of unknown origin, and its message alone can be a bare number (a wrong magic number)."""
+    text = str(err).strip()
+    if "Weights only load failed" in text:
+        return (
+            "it is not a torch file, or holds more than tensors and plain values "
+            "(torch.load(weights_only=True) refused it)"
+        )
+    first = text.splitlines()[0] if text else ""
+    return f"{type(err).__name__}: {first}"

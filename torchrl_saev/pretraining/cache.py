@@ -20,7 +20,7 @@ from typing import Any
 
 import torch
 
-from torchrl_saev.checkpoint import CheckpointError, load_checkpoint, save_checkpoint
+from torchrl_saev.checkpoint import CheckpointError, load_checkpoint, read_failure, save_checkpoint
 from torchrl_saev.envs.games import minimal_action_set
 from torchrl_saev.models import make_a3c_modules
 from torchrl_saev.pretraining.claim import claim
@@ -80,9 +80,7 @@ def checkpoint_problem(path: Path, job: PretrainJob, *, check_key: bool) -> str 
     try:
         state = load_checkpoint(path)
     except CheckpointError as err:
-        cause = err.__cause__ or err
-        # torch's message alone can be a bare number (a wrong magic number)
-        return f"cannot be read as a checkpoint ({type(cause).__name__}: {cause})"
+        return f"cannot be read as a checkpoint ({read_failure(err.__cause__ or err)})"
     if not isinstance(state, dict):
         return f"holds a {type(state).__name__}, not a checkpoint dict"
     if state.get("game") != job.game:
