@@ -62,7 +62,8 @@ def command(args: argparse.Namespace, name: str, extra: list[str]) -> list[str]:
         f"run_dir={Path(args.out) / name}",
         "resume=auto",
         *([f"pretrain.updates={args.pretrain_updates}"] if args.pretrain_updates else []),
-        *([f"demos.root={args.demo_root}"] if args.demo_root else []),
+        # a given copy is read as it is: Pong id 1's pkl is not public, so a download fails
+        *([f"demos.root={args.demo_root}", "demos.download=false"] if args.demo_root else []),
         *extra,
     ]
     return [sys.executable, "-m", "torchrl_saev.train", *overrides]

@@ -126,3 +126,4 @@ def test_the_same_command_with_resume_auto_continues_a_killed_run(tmp_path):
     assert load_checkpoint(checkpoint)["step"] == 1600
     logged = scalar_steps(run_dir / "logs" / "train" / "scalars" / "train" / "lr.csv")
     assert logged == sorted(set(logged))  # no step counted twice
+    assert not list(checkpoint.parent.glob(".*.tmp"))  # a write the kill cut short is gone

@@ -1,13 +1,11 @@
-"""``python -m torchrl_saev.train +exp=smoke`` end to end on Pong, then ``resume=``."""
+"""``python -m torchrl_saev.train +exp=smoke`` end to end on Pong, then ``resume=`` (a killed
+run's resume: ``test_train_faults.py``)."""
 
 from __future__ import annotations
 
 import csv
-import os
-import signal
 import subprocess
 import sys
-import time
 
 import pytest
 
@@ -62,35 +60,3 @@ def test_smoke_run_then_resume(tmp_path):
     videos = list((run_dir / "videos").iterdir())
     assert sorted(int(v.name.split("_")[1]) for v in videos) == [800, 1600, 2400]
     assert all(v.name.endswith(".mp4") and ".part" not in v.name for v in videos)
-
-
-@pytest.mark.slow
-def test_killed_run_resumes_from_its_last_checkpoint(tmp_path):
-    run_dir = tmp_path / "run"
-    cmd = [sys.executable, "-m", "torchrl_saev.train", "+exp=smoke", f"run_dir={run_dir}"]
-    cmd += ["total_steps=100000", "eval.interval=400"]
-    proc = subprocess.Popen(
-        cmd,
-        cwd=tmp_path,
-        start_new_session=True,
-        stdout=subprocess.DEVNULL,
-        stderr=subprocess.DEVNULL,
-    )
-    checkpoint = run_dir / "checkpoints" / "last.pt"
-    try:
-        deadline = time.time() + 600
-        while not (checkpoint.exists() and len(scores(run_dir)) >= 2):
-            assert proc.poll() is None, "the run ended before it could be killed"
-            assert time.time() < deadline, "no checkpoint within 10 minutes"
-            time.sleep(0.5)
-    finally:
-        os.killpg(proc.pid, signal.SIGKILL)  # the trainer and its actor processes, mid-work
-        proc.wait()
-    killed_at = load_checkpoint(checkpoint)["step"]
-    assert killed_at >= 400
-    target = killed_at + 800
-    train(f"resume={run_dir}", f"total_steps={target}", cwd=tmp_path)
-    steps = [int(r["step"]) for r in scores(run_dir)]
-    assert steps == sorted(set(steps)) and steps[-1] == target
-    assert load_checkpoint(checkpoint)["step"] == target
-    assert not list(checkpoint.parent.glob(".*.tmp"))  # a write the kill cut short is gone
