@@ -250,3 +250,25 @@ def test_the_play_command_reports_a_missing_checkpoint_in_one_line(tmp_path):
     assert proc.stderr.strip() == (
         f"play: error: {tmp_path / 'nothing'}: no such checkpoint file or run directory"
     )
+
+
+def test_wandb_receives_the_video_offline(tmp_path):
+    pytest.importorskip("wandb", reason="the optional extra torchrl_saev[wandb]")
+    pytest.importorskip("moviepy", reason="the optional extra torchrl_saev[video]")
+    from torchrl_saev.loggers import LoggerSettings, make_logger
+
+    video = GameVideo(tmp_path / "v.part.mp4")
+    for colour in COLOURS:
+        video.add(solid(colour, 40, 32))
+    path = video.finish(tmp_path / "v.mp4")
+    settings = LoggerSettings(backend="wandb", mode="offline")
+    logger = make_logger(settings, "train", run_dir=tmp_path, log_dir=tmp_path / "logs")
+    assert game_video.takes_videos(logger)
+    logging = VideoLogging(logger)
+    logging.submit(path, 1600)
+    logging.join()
+    logger.experiment.finish()
+    (media,) = (tmp_path / "logs" / "wandb").glob(
+        "offline-run-*/files/media/videos/test/video_*.mp4"
+    )
+    assert media.stat().st_size > 0
