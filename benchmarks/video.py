@@ -23,19 +23,12 @@ from pathlib import Path
 import torch
 
 from torchrl_saev.checkpoint_network import load_checkpoint_network
-from torchrl_saev.envs.atari import make_gym_atari_env
 from torchrl_saev.game_video import GameVideo
 from torchrl_saev.training.testing_score import GymTestingPlayer
 
 
 def timed_test(loaded, steps: int, seed: int, video: GameVideo | None) -> tuple[float, float]:
-    env = make_gym_atari_env(
-        loaded.game,
-        input_size=loaded.env.input_size,
-        frame_stack=loaded.env.frame_stack,
-        episodic_life=loaded.env.episodic_life,
-        noop_max=loaded.env.noop_max,
-    )
+    env = loaded.testing_env()
     player = GymTestingPlayer(env, loaded.network, seed)
     start = time.perf_counter()
     score = player.play(steps, video)

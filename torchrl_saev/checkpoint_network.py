@@ -16,10 +16,12 @@ from pathlib import Path
 from typing import Any
 
 from torchrl_saev.checkpoint import CheckpointError, load_checkpoint
+from torchrl_saev.envs.atari import AtariFrames
 from torchrl_saev.envs.games import resolve_game
 from torchrl_saev.models import A3CNetwork
 from torchrl_saev.reporting.runs import format_steps
 from torchrl_saev.run_dir import RunDir
+from torchrl_saev.training.atari_parts import AtariEnvMaker
 from torchrl_saev.training.config import EnvConfig
 
 
@@ -33,6 +35,11 @@ class CheckpointNetwork:
     game: str
     env: EnvConfig
     label: str
+
+    def testing_env(self) -> AtariFrames:
+        """The testing env of ``game`` with the frames the network was trained on (raw
+        game scores)."""
+        return AtariEnvMaker(self.game, self.env).gym_env()
 
 
 def checkpoint_file(path: str | os.PathLike) -> Path:

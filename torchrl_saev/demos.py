@@ -189,6 +189,25 @@ def add_loading_options(command: argparse.ArgumentParser) -> None:
     )
 
 
+def load_demos(args: argparse.Namespace, game: str, **options) -> AtariHumanDemos:
+    """``game``'s demonstrations as :func:`add_loading_options`' options select them (the
+    paper's ids by default, else every episode on disk); ``options`` go to the loader."""
+    root = args.root if args.root is not None else default_root()
+    if args.episodes is None:
+        episodes = default_episodes(root, game)
+    else:
+        episodes = None if args.episodes == ALL else args.episodes
+    return AtariHumanDemos(
+        game,
+        root=root,
+        episodes=episodes,
+        download=args.download,
+        cache_dir=args.cache_dir,
+        verify=args.verify,
+        **options,
+    )
+
+
 def download(args: argparse.Namespace) -> str:
     """Fetches ``args.game``'s files into ``args.root``; a one-line summary."""
     episodes = None if args.episodes in (None, ALL) else args.episodes
@@ -214,19 +233,7 @@ def export(args: argparse.Namespace) -> str:
 
     import_minari()  # before decoding anything, which may take minutes
     game = resolve_game(args.game)
-    root = args.root if args.root is not None else default_root()
-    if args.episodes is None:
-        episodes = default_episodes(root, game)
-    else:
-        episodes = None if args.episodes == ALL else args.episodes
-    demos = AtariHumanDemos(
-        game,
-        root=root,
-        episodes=episodes,
-        download=args.download,
-        cache_dir=args.cache_dir,
-        verify=args.verify,
-    )
+    demos = load_demos(args, game)
     dataset_id = args.dataset_id or default_dataset_id(game)
     path = export_minari(
         demos, dataset_id, minari_root=args.minari_root, verified=args.verify, force=args.force
@@ -246,22 +253,10 @@ def stats(args: argparse.Namespace) -> list[dict]:
         raise DemoDataError(f"{root}: no <Game>NoFrameskip_v4/{DEMO_DB} found; try --download")
     rows = []
     for game in games:
-        if args.episodes is None:
-            episodes = default_episodes(root, game)
-        else:
-            episodes = None if args.episodes == ALL else args.episodes
         # the table lists skipped episodes itself; the loader's warnings would repeat them
         with warnings.catch_warnings():
             warnings.simplefilter("ignore")
-            demos = AtariHumanDemos(
-                game,
-                root=root,
-                episodes=episodes,
-                download=args.download,
-                base_url=args.base_url,
-                cache_dir=args.cache_dir,
-                verify=args.verify,
-            )
+            demos = load_demos(args, game, base_url=args.base_url)
         rows.append(game_stats(demos))
     return rows
 

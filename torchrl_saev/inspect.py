@@ -30,8 +30,8 @@ from matplotlib.figure import Figure
 from torchrl_saev.checkpoint import CheckpointError
 from torchrl_saev.checkpoint_network import CheckpointNetwork, load_checkpoint_network
 from torchrl_saev.cli_errors import run_command
-from torchrl_saev.data import AtariHumanDemos, default_root
-from torchrl_saev.demos import ALL, add_loading_options, default_episodes
+from torchrl_saev.data import AtariHumanDemos
+from torchrl_saev.demos import add_loading_options, load_demos
 from torchrl_saev.envs.games import action_meanings, minimal_action_set, resolve_game
 from torchrl_saev.reporting.saliency import (
     DEFAULT_TITLE,
@@ -125,19 +125,7 @@ def _inspect(args: argparse.Namespace) -> int:
     labels = args.labels or [None] * len(args.checkpoints)
     pairs = zip(args.checkpoints, labels, strict=True)
     networks = [load_network(path, game, label) for path, label in pairs]
-    root = args.root if args.root is not None else default_root()
-    if args.episodes is None:
-        episodes = default_episodes(root, game)
-    else:
-        episodes = None if args.episodes == ALL else args.episodes
-    demos = AtariHumanDemos(
-        game,
-        root=root,
-        episodes=episodes,
-        download=args.download,
-        cache_dir=args.cache_dir,
-        verify=args.verify,
-    )
+    demos = load_demos(args, game)
     fig = inspect_networks(networks, demos, args.states)
     args.out.parent.mkdir(parents=True, exist_ok=True)
     fig.savefig(args.out, dpi=120)

@@ -19,7 +19,7 @@ import torch
 
 from torchrl_saev.checkpoint_network import load_checkpoint_network
 from torchrl_saev.cli_errors import run_command
-from torchrl_saev.envs.atari import AtariFrames, make_gym_atari_env
+from torchrl_saev.envs.atari import AtariFrames
 from torchrl_saev.game_video import GameVideo
 from torchrl_saev.training.testing_score import choose_action
 
@@ -78,13 +78,7 @@ def play(
     """Plays ``games`` games with the policy of the checkpoint or run directory ``path``;
     with ``video``, writes them into that mp4."""
     loaded = load_checkpoint_network(path)
-    env = make_gym_atari_env(
-        loaded.game,
-        input_size=loaded.env.input_size,
-        frame_stack=loaded.env.frame_stack,
-        episodic_life=loaded.env.episodic_life,
-        noop_max=loaded.env.noop_max,
-    )
+    env = loaded.testing_env()
     print(f"{loaded.game}: {loaded.label} ({loaded.path})", flush=True)
     recording = None
     if video is not None:
