@@ -54,6 +54,14 @@ def parse_episodes(text: str) -> list[int] | str:
     return ids
 
 
+def positive_int(text: str) -> int:
+    """An argparse type: a whole number >= 1 (``--games``, ``--states``)."""
+    value = int(text)
+    if value < 1:
+        raise argparse.ArgumentTypeError(f"must be a positive integer, got {text}")
+    return value
+
+
 def default_episodes(root: Path, game: str) -> list[int] | None:
     """The paper's ids when ``root`` holds all of them (the public data), else every id
     (``None``), so that a user's own recordings are listed whole."""

@@ -31,7 +31,7 @@ from torchrl_saev.checkpoint import CheckpointError
 from torchrl_saev.checkpoint_network import CheckpointNetwork, load_checkpoint_network
 from torchrl_saev.cli_errors import run_command
 from torchrl_saev.data import AtariHumanDemos
-from torchrl_saev.demos import add_loading_options, load_demos
+from torchrl_saev.demos import add_loading_options, load_demos, positive_int
 from torchrl_saev.envs.games import action_meanings, minimal_action_set, resolve_game
 from torchrl_saev.reporting.saliency import (
     DEFAULT_TITLE,
@@ -88,13 +88,6 @@ def inspect_networks(
     return plot_saliency_grid(columns, labels, action_meanings(demos.game), title=title)
 
 
-def _positive(text: str) -> int:
-    value = int(text)
-    if value < 1:
-        raise argparse.ArgumentTypeError(f"must be at least 1, got {text}")
-    return value
-
-
 def _parser() -> argparse.ArgumentParser:
     parser = argparse.ArgumentParser(
         prog="python -m torchrl_saev.inspect", description=__doc__.split("\n\n")[1]
@@ -103,7 +96,7 @@ def _parser() -> argparse.ArgumentParser:
         "checkpoints", nargs="+", type=Path, help="checkpoints (.pt) or run directories"
     )
     parser.add_argument("--game", required=True, help="the game, e.g. Pong")
-    parser.add_argument("--states", type=_positive, default=8, help="demonstration states (8)")
+    parser.add_argument("--states", type=positive_int, default=8, help="demonstration states (8)")
     parser.add_argument("--out", type=Path, default=Path("inspect.png"), help="the PNG written")
     parser.add_argument("--labels", nargs="+", default=None, help="one column label each")
     add_loading_options(parser)

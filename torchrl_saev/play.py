@@ -19,6 +19,7 @@ import torch
 
 from torchrl_saev.checkpoint_network import load_checkpoint_network
 from torchrl_saev.cli_errors import run_command
+from torchrl_saev.demos import positive_int
 from torchrl_saev.envs.atari import AtariFrames
 from torchrl_saev.game_video import GameVideo
 from torchrl_saev.training.testing_score import choose_action
@@ -96,13 +97,6 @@ def play(
     return scores
 
 
-def _positive(text: str) -> int:
-    value = int(text)
-    if value < 1:
-        raise argparse.ArgumentTypeError(f"must be a positive integer, got {text}")
-    return value
-
-
 def _parser() -> argparse.ArgumentParser:
     parser = argparse.ArgumentParser(
         prog="python -m torchrl_saev.play", description=__doc__.split("\n\n")[1]
@@ -111,7 +105,7 @@ def _parser() -> argparse.ArgumentParser:
         "path", help="a run directory, or a training or pre-training checkpoint (.pt)"
     )
     parser.add_argument(
-        "--games", type=_positive, default=3, help="whole games to play (default 3)"
+        "--games", type=positive_int, default=3, help="whole games to play (default 3)"
     )
     parser.add_argument("--video", type=Path, help="write the games into this mp4")
     parser.add_argument(
