@@ -220,6 +220,25 @@ def test_reconstruction_reduction_is_hashed_only_with_reconstruction(tmp_path):
     assert build_pretrainer(new, num_actions=9).loss.reconstruction_reduction == "mean"
 
 
+def test_the_authors_value_loss_is_an_option_hashed_only_when_set(tmp_path):
+    paper = config(tmp_path, "pretrain=sl_v")
+    code = config(tmp_path, "pretrain=sl_v_code")
+    assert (code.settings.value_weight, code.settings.value_loss) == (0.01, "overestimate")
+    loss = build_pretrainer(code, num_actions=9).loss
+    assert loss.value_loss == "overestimate"
+    assert float(loss.value_coeff) == pytest.approx(0.01)
+    assert build_pretrainer(paper, num_actions=9).loss.value_loss == "squared"
+    assert "value_loss" not in paper.settings.hashed()  # earlier caches stay valid
+    weighted = config(tmp_path, "pretrain=sl_v", "pretrain.value_weight=0.01")
+    assert cache_path(code) != cache_path(weighted)
+    # [SL] has no value term: the option changes nothing it trains
+    assert cache_path(config(tmp_path, "pretrain=sl", "pretrain.value_loss=overestimate")) == (
+        cache_path(config(tmp_path, "pretrain=sl"))
+    )
+    ae_code = config(tmp_path, "pretrain=sl_v_ae_code").settings
+    assert (ae_code.value_weight, ae_code.value_loss) == (0.005, "overestimate")
+
+
 def test_default_cache_keys_are_those_of_earlier_versions(tmp_path):
     """Cache files written before the pre-training package are still found: the names
     below were computed by the earlier ``torchrl_saev.pretrain.cache_path``."""

@@ -169,6 +169,35 @@ def test_a_value_term_with_coefficient_zero_still_weights_the_supervised_term():
     assert zero["loss_supervised"].item() == pytest.approx(np.mean(PER_SAMPLE["loss_supervised"]))
 
 
+def test_the_authors_value_loss_penalises_only_overestimates():
+    """``value_loss="overestimate"``: ``0.5 max(V - G, 0)^2`` (the authors' pre-training
+    code), written out in NumPy; the supervised term's ``(G - V)_+`` weight is unchanged."""
+    torch.manual_seed(1)
+    modules, decoder = tiny()
+    td = batch()
+    td["return"] = torch.tensor([[2.0], [-1.0], [3.0]])  # a fresh value head is near 0
+    paper = make_loss(modules, decoder, "sl_v", l2_coeff=None, reduction="none")(td)
+    code = make_loss(
+        modules, decoder, "sl_v", l2_coeff=None, value_coeff=0.01, value_loss="overestimate"
+    )
+    out = code(td)
+    with torch.no_grad():
+        value = modules.critic(modules.actor(td.copy()))["state_value"].squeeze(-1).numpy()
+    returns = td["return"].squeeze(-1).numpy()
+    expected = 0.01 * np.mean(0.5 * np.maximum(value - returns, 0.0) ** 2)
+    assert out["loss_value"].item() == pytest.approx(expected, rel=1e-5)
+    assert (value > returns).any() and (value < returns).any()  # both sides are exercised
+    assert out["loss_supervised"].item() == pytest.approx(
+        paper["loss_supervised"].mean().item(), rel=1e-6
+    )
+    # with the fixed heads (V = 1, G - V = (1, -0.5, 2)) only the second sample counts
+    fixed_heads(modules, decoder)
+    fixed = make_loss(modules, decoder, "sl_v", l2_coeff=None, value_loss="overestimate")(batch())
+    assert fixed["loss_value"].item() == pytest.approx(0.5 * 0.25 / 3, rel=1e-5)
+    with pytest.raises(ValueError, match="value_loss='under'.*squared"):
+        make_loss(modules, decoder, "sl_v", value_loss="under")
+
+
 def test_coefficients_are_schedulable_buffers():
     modules, decoder = tiny()
     fixed_heads(modules, decoder)

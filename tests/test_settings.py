@@ -76,6 +76,10 @@ def test_the_shipped_configs_pass(tmp_path):
             ["pretrain=sl_v_ae", "pretrain.reconstruction_reduction=max"],
             "pretrain.reconstruction_reduction=max: expected mean or sum",
         ),
+        (
+            ["pretrain=sl_v", "pretrain.value_loss=under"],
+            "pretrain.value_loss=under: expected squared or overestimate",
+        ),
         (["pretrain=sl", "game=Breakout"], "demos.episodes=None: the paper has no"),
         (["logger.backend=neptune"], "logger.backend=neptune: expected csv, tensorboard, wandb or"),
     ],

@@ -5,7 +5,7 @@ sil:
   batch_size: 512           # the authors' code
   minibatches: 4            # M (Table 2)
   min_size: 2048            # start once D holds this many transitions
-  value_coeff: 0.5          # beta_sil (Table 2); the authors' code used 0.1
+  value_coeff: 0.5          # beta_sil (Table 2); the authors' code: 0.01 (IMPLEMENTATION_NOTES.md: 0.1)
   min_count: 1
   advantage_clip: null      # original SIL code variants, off by default
   max_nlogp: null

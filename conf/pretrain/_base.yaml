@@ -4,6 +4,8 @@ value_weight: 1.0
 reconstruction_weight: 1.0
 reconstruction_reduction: mean  # per sample, the mean over its 88x88x4 inputs (authors' code);
                                 # sum: earlier versions of this library, 30,976x larger
+value_loss: squared        # the paper: 0.5 (G - V)^2; overestimate: 0.5 max(V - G, 0)^2, only values
+                           # above the return penalised (the authors' pre-training code)
 l2: 1.0e-5                 # Table 2: on the weights of the trained layers (not biases, not the decoder)
 lr: 5.0e-4                 # Adam (Table 2)
 eps: 1.0e-5

@@ -8,4 +8,5 @@ label: "[SL+V]"
 supervised: true
 value: true
 reconstruction: false
-value_weight: 1.0          # paper: 1.0; the authors' code: 0.5 (pretrain.value_weight=0.5)
+value_weight: 1.0          # paper: 1.0; the authors' code: 0.01 on the overestimates only
+                           # (pretrain=sl_v_code); IMPLEMENTATION_NOTES.md says 0.5

@@ -20,6 +20,8 @@ from torchrl_saev.objectives.common import like_value
 
 #: ``reconstruction_reduction``: per sample, the mean or the sum of the squared errors
 REDUCTIONS = ("mean", "sum")
+#: ``value_loss``: the paper's squared error, or only the overestimates (the authors' code)
+VALUE_LOSSES = ("squared", "overestimate")
 
 
 class SAEVLoss(LossModule):
@@ -44,7 +46,11 @@ class SAEVLoss(LossModule):
       stopped. It is averaged over the whole batch (not over the samples with
       ``G > V`` as SIL does), as the authors' pre-training code did. The weight
       applies whenever the value term is on, even with ``value_coeff=0``;
-    - value: :math:`\frac{1}{B}\sum \tfrac12 (G - V(s))^2`, with no :math:`(\cdot)_+`;
+    - value: :math:`\frac{1}{B}\sum \tfrac12 (G - V(s))^2`, with no :math:`(\cdot)_+`
+      (the paper, ``IMPLEMENTATION_NOTES.md``). With ``value_loss="overestimate"`` it is
+      :math:`\frac{1}{B}\sum \tfrac12 (V(s) - G)_+^2`, only values above the return
+      penalised, as the authors' pre-training code did (``pretrain/network.py``, tag
+      A3C-ALA2019); the :math:`(G - V)_+` weight of the supervised term is unchanged;
     - reconstruction: :math:`\frac{1}{B}\sum \frac{1}{2N} \lVert D(F x) - x/255 \rVert^2`,
       the squared error averaged over the ``N`` inputs of a sample (pixels and
       stacked frames, 4 x 88 x 88 = 30,976), as the authors' code did. With
@@ -87,7 +93,8 @@ class SAEVLoss(LossModule):
         supervised_coeff: :math:`c_s`, or ``None`` for no supervised term.
         value_coeff: :math:`c_v`, or ``None`` for no value term (and no
             :math:`(G - V)_+` weight on the supervised one). The authors' code used
-            0.5 in [SL+V] and 0.005 in [SL+V+AE].
+            0.01 in [SL+V] and 0.005 in [SL+V+AE] (``IMPLEMENTATION_NOTES.md`` says
+            0.5 for [SL+V]), both with ``value_loss="overestimate"``.
         reconstruction_coeff: :math:`c_{ae}`, or ``None`` for no autoencoder term.
         l2_coeff: :math:`\lambda` (Table 2: 1e-5), or ``None`` for no ``loss_l2``.
         l2_modules: modules whose weights (parameters with two or more
@@ -101,6 +108,8 @@ class SAEVLoss(LossModule):
             reduced over its pixels and stacked frames (another axis than
             ``reduction``'s): ``"mean"`` (the authors' code) or ``"sum"`` (earlier
             versions of this library).
+        value_loss: ``"squared"`` (the paper) or ``"overestimate"`` (the authors' code:
+            only :math:`V > G` is penalised).
 
     Examples:
         >>> import torch
@@ -110,7 +119,7 @@ class SAEVLoss(LossModule):
         >>> from torchrl_saev.objectives import SAEVLoss
         >>> modules = make_a3c_modules(num_actions=9)
         >>> loss = SAEVLoss(modules.actor, modules.critic, make_decoder(modules),
-        ...                 value_coeff=0.005)  # [SL+V+AE] as the authors ran it
+        ...                 value_coeff=0.005, value_loss="overestimate")  # as the authors ran it
         >>> batch = TensorDict({
         ...     "pixels": torch.randint(0, 256, (3, 4, 88, 88), dtype=torch.uint8),
         ...     "action": torch.tensor([0, 4, 8]),
@@ -167,6 +176,7 @@ class SAEVLoss(LossModule):
         l2_modules: Iterable[nn.Module] | None = None,
         reduction: str = "mean",
         reconstruction_reduction: str = "mean",
+        value_loss: str = "squared",
     ) -> None:
         if supervised_coeff is None and value_coeff is None and reconstruction_coeff is None:
             raise ValueError(
@@ -192,12 +202,15 @@ class SAEVLoss(LossModule):
                 f"SAEVLoss: reconstruction_reduction={reconstruction_reduction!r}, "
                 f"expected one of {REDUCTIONS}"
             )
+        if value_loss not in VALUE_LOSSES:
+            raise ValueError(f"SAEVLoss: value_loss={value_loss!r}, expected one of {VALUE_LOSSES}")
         super().__init__()
         self.actor_network = actor_network
         self.critic_network = critic_network
         self.decoder = decoder
         self.reduction = reduction
         self.reconstruction_reduction = reconstruction_reduction
+        self.value_loss = value_loss
         self.register_coeff_buffer("supervised_coeff", supervised_coeff)
         self.register_coeff_buffer("value_coeff", value_coeff)
         self.register_coeff_buffer("reconstruction_coeff", reconstruction_coeff)
@@ -269,7 +282,8 @@ class SAEVLoss(LossModule):
             value = tensordict.get(self.tensor_keys.value)
             target = self._returns(tensordict, value)
             error = (target - value).squeeze(-1)
-            out["loss_value"] = self.value_coeff * self._reduce_loss(0.5 * error.pow(2))
+            fitted = error if self.value_loss == "squared" else (-error).clamp_min(0.0)
+            out["loss_value"] = self.value_coeff * self._reduce_loss(0.5 * fitted.pow(2))
             weight = error.detach().clamp_min(0.0)
         if self.supervised_coeff is not None:
             action = tensordict.get(self.tensor_keys.action)

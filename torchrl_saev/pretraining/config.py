@@ -10,7 +10,7 @@ from pathlib import Path
 from typing import Any
 
 from torchrl_saev.loggers import LoggerSettings
-from torchrl_saev.objectives.saev import REDUCTIONS
+from torchrl_saev.objectives.saev import REDUCTIONS, VALUE_LOSSES
 from torchrl_saev.return_space import ReturnSpace
 from torchrl_saev.run_dir import RunDir
 
@@ -38,6 +38,7 @@ class PretrainSettings:
     value_weight: float = 1.0
     reconstruction_weight: float = 1.0
     reconstruction_reduction: str = "mean"
+    value_loss: str = "squared"
     l2: float = 1.0e-5
     lr: float = 5.0e-4
     eps: float = 1.0e-5
@@ -63,6 +64,9 @@ class PretrainSettings:
         # stay valid
         if not self.reconstruction:
             settings.pop("reconstruction_reduction")
+        # hashed only when not the paper's, so the caches from before it existed stay valid
+        if not self.value or self.value_loss == "squared":
+            settings.pop("value_loss")
         return settings
 
 
@@ -83,6 +87,9 @@ def settings_problems(settings: Mapping[str, Any]) -> list[str]:
         problems.append(
             f"pretrain.reconstruction_reduction={reduction}: expected {' or '.join(REDUCTIONS)}"
         )
+    value_loss = settings.get("value_loss", "squared")
+    if value_loss not in VALUE_LOSSES:
+        problems.append(f"pretrain.value_loss={value_loss}: expected {' or '.join(VALUE_LOSSES)}")
     return problems
 
 

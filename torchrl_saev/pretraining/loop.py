@@ -60,6 +60,7 @@ def build_pretrainer(job: PretrainJob, num_actions: int) -> Pretrainer:
         value_coeff=p.value_weight if p.value else None,
         reconstruction_coeff=p.reconstruction_weight if p.reconstruction else None,
         reconstruction_reduction=p.reconstruction_reduction,
+        value_loss=p.value_loss,
         l2_coeff=p.l2,
     )
     params = list(modules.network.parameters())
