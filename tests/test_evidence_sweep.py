@@ -8,6 +8,7 @@ from pathlib import Path
 from hydra import compose, initialize_config_dir
 from hydra._internal.core_plugins.basic_sweeper import BasicSweeper
 from hydra.core.override_parser.overrides_parser import OverridesParser
+from omegaconf import open_dict
 
 from torchrl_saev.reporting.runs import method_label
 
@@ -61,3 +62,25 @@ def test_the_optional_methods_compose():
     assert [label(c) for c in jobs] == ["[SL]", "[SL+V+AE] no fc"]
     assert [c.total_steps for c in jobs] == [2_000_000, 2_000_000]
     assert jobs[1].transfer.mode == "no_fc" and jobs[1].algo.sil.load_demos
+
+
+def test_the_authors_code_method_changes_the_four_differences_only():
+    (paper,) = sweep_jobs("game=MsPacman", "+method=sl_v_all")
+    (code,) = sweep_jobs("game=MsPacman", "+method=sl_v_code_all")
+    assert label(code) == "[SL+V], the authors' code"
+    assert (code.pretrain.name, code.pretrain.value_weight, code.pretrain.value_loss) == (
+        "sl_v_code",
+        0.01,
+        "overestimate",
+    )
+    sil = code.algo.sil
+    assert (sil.value_coeff, sil.minibatches, sil.min_count) == (0.01, 1, 64)
+    assert code.loss.reward_shift == 1.89
+    # everything else is the paper's [SL+V] run
+    for cfg in (paper, code):
+        with open_dict(cfg):
+            for key in ("value_coeff", "minibatches", "min_count"):
+                cfg.algo.sil.pop(key)
+            cfg.loss.pop("reward_shift")
+            cfg.pop("pretrain")
+    assert paper == code
