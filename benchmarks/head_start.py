@@ -77,7 +77,7 @@ def run(args: argparse.Namespace) -> None:
         cmd = command(args, name, table[name])
         print(" ".join(cmd), flush=True)
         subprocess.run(cmd, check=True)
-    print_table(Path(args.out), args.at)
+    print_table(Path(args.out), args.at, args.json)
 
 
 def read_csv(path: Path) -> list[dict[str, float]]:
@@ -99,15 +99,29 @@ def window_mean(rows: list[dict[str, float]], key: str, start: int, end: int) ->
     return sum(values) / len(values) if values else None
 
 
+def logged(run_dir: Path, name: str) -> list[dict[str, float]]:
+    """A scalar of the training log (the CSV logger's ``step,value`` rows)."""
+    path = run_dir / "logs" / "train" / "scalars" / "train" / f"{name}.csv"
+    if not path.is_file():
+        return []
+    with open(path, newline="") as f:
+        return [{"step": float(step), "value": float(value)} for step, value in csv.reader(f)]
+
+
 def summary(run_dir: Path, at: list[int]) -> dict:
     probe = read_csv(run_dir / "head_start.csv")
     scores = read_csv(run_dir / "scores.csv")
+    # the training log's entropy is the agent's own states' (one batch), the probe's the
+    # demonstrations'
+    entropy = logged(run_dir, "entropy")
     out: dict = {"run": run_dir.name, "scores": {int(r["step"]): r["score"] for r in scores}}
     for step in at:
         row = at_step(probe, step)
         if row is None:
             continue
         out[step] = {k: row[k] for k in ("entropy", "kl", "demo_accuracy", "eff_step_q50")}
+        train = at_step(entropy, step)
+        out[step]["train_entropy"] = None if train is None else train["value"]
     for source in ("a3c", "sil"):
         for layer in ("conv1", "fc1", "fc2", "fc3"):
             for kind in ("update", "step"):
@@ -121,10 +135,10 @@ def _cell(value) -> str:
     return "-" if value is None else f"{value:.3g}"
 
 
-def print_table(out: Path, at: list[int]) -> None:
+def print_table(out: Path, at: list[int], as_json: bool = False) -> None:
     runs = [summary(d, at) for d in sorted(out.iterdir()) if (d / "head_start.csv").is_file()]
     header = ["variant"]
-    header += [f"{m} @{s // 1000}k" for s in at for m in ("entropy", "KL", "acc")]
+    header += [f"{m} @{s // 1000}k" for s in at for m in ("entropy", "train entropy", "KL", "acc")]
     header += ["eff step q50 @10k", "fc2 A3C step 0-10k", "fc2 SIL step 0-10k", "scores"]
     print("| " + " | ".join(header) + " |")
     print("|" + "---|" * len(header))
@@ -134,6 +148,7 @@ def print_table(out: Path, at: list[int]) -> None:
             row = r.get(step, {})
             cells += [
                 _cell(row.get("entropy")),
+                _cell(row.get("train_entropy")),
                 _cell(row.get("kl")),
                 _cell(row.get("demo_accuracy")),
             ]
@@ -141,7 +156,8 @@ def print_table(out: Path, at: list[int]) -> None:
         cells += [_cell(r["a3c_step_fc2_first_10k"]), _cell(r["sil_step_fc2_first_10k"])]
         cells.append(", ".join(f"{s // 1000}k: {v:.1f}" for s, v in sorted(r["scores"].items())))
         print("| " + " | ".join(cells) + " |")
-    print(json.dumps(runs, default=str))
+    if as_json:
+        print(json.dumps(runs, default=str))
 
 
 def main() -> None:
@@ -165,11 +181,13 @@ def main() -> None:
     show = sub.add_parser("table", help="print the table of finished or stopped runs")
     show.add_argument("out")
     show.add_argument("--at", type=int, nargs="+", default=[10_000, 20_000])
+    for sub_parser in (go, show):
+        sub_parser.add_argument("--json", action="store_true", help="also every run's summary")
     args = parser.parse_args()
     if args.command == "run":
         run(args)
     else:
-        print_table(Path(args.out), args.at)
+        print_table(Path(args.out), args.at, args.json)
 
 
 if __name__ == "__main__":
