@@ -5,6 +5,8 @@ from __future__ import annotations
 import numpy as np
 import pytest
 import torch
+from hydra import compose, initialize_config_dir
+from omegaconf import OmegaConf
 from tensordict import TensorDict
 from tensordict.nn import TensorDictModule
 from torch import nn
@@ -13,9 +15,11 @@ from torchrl.modules import ProbabilisticActor
 
 from torchrl_saev.objectives import TransferKLLoss
 from torchrl_saev.optim import RMSpropTF
+from torchrl_saev.train import CONF_DIR
 from torchrl_saev.training.config import HeadStartConfig
 from torchrl_saev.training.head_start_schedule import HeadStartSchedule, kl_coeff_at, lr_scale_at
 from torchrl_saev.training.shared_parameters import SharedParameters
+from torchrl_saev.typed_config import from_mapping
 
 
 def np_kl(reference_logits: np.ndarray, logits: np.ndarray) -> float:
@@ -175,3 +179,17 @@ def test_a_kl_coefficient_without_its_loss_is_refused():
     body, head, shared = shared_pair()
     with pytest.raises(ValueError, match="kl_coeff"):
         HeadStartSchedule(HeadStartConfig(kl_coeff=0.1), shared, head.parameters(), alpha=0.99)
+
+
+@pytest.mark.parametrize("exp", ["mspacman", "pong"])
+@pytest.mark.parametrize("transfer", ["all", "no_fc"])
+def test_the_paper_runs_with_every_option_off(exp, transfer):
+    """The shipped experiments with pre-training compose to the paper's method: no
+    option of issue 18 is on, and nothing is probed."""
+    with initialize_config_dir(config_dir=CONF_DIR, version_base=None):
+        cfg = compose("config", overrides=[f"+exp={exp}", "pretrain=sl_v", f"transfer={transfer}"])
+    settings = OmegaConf.to_container(cfg.transfer, resolve=True)
+    head_start = from_mapping(HeadStartConfig, settings, prefix="transfer.")
+    assert head_start == HeadStartConfig()
+    assert head_start.probe.interval is None
+    assert (cfg.optim.kind, cfg.optim.lr, cfg.loss.critic_coeff) == ("tf", 7e-4, 0.5)

@@ -1,0 +1,17 @@
+- started: '2026-12-18T03:31:26+00:00'
+  command: python -m torchrl_saev.train game=Pong algo=a3ctb_sil algo.sil.load_demos=true
+    pretrain=sl transfer=all seed=0 total_steps=30000 optim.anneal_steps=50_000_000
+    eval.interval=50000 eval.steps=5000 transfer.probe.interval=1000 run_dir=/work/evidence/s6/Pong_sl/lr_low
+    resume=auto pretrain.updates=20000 demos.root=/work/shared/atari_human_demo demos.download=false
+    transfer.lr_scale=0.1 transfer.lr_scale_steps=20000
+  commit: 3864f255620e78dd0e73c74fb30a5e5c00891e21
+  modified: false
+  version: 0.1.0
+  host: vm
+  cpus: 2
+  cpu: AMD EPYC
+  cuda: null
+  python: 3.11.7
+  torch: 2.14.1+cu130
+  torchrl: 0.15.0
+  tensordict: 0.15.7
