@@ -31,6 +31,9 @@ import subprocess
 import sys
 from pathlib import Path
 
+from torchrl_saev.reporting.training_log import training_scalars
+from torchrl_saev.run_dir import RunDir
+
 
 def variants(window: int, kl_coeff: float, kl_decay: int) -> dict[str, list[str]]:
     return {
@@ -99,21 +102,15 @@ def window_mean(rows: list[dict[str, float]], key: str, start: int, end: int) ->
     return sum(values) / len(values) if values else None
 
 
-def logged(run_dir: Path, name: str) -> list[dict[str, float]]:
-    """A scalar of the training log (the CSV logger's ``step,value`` rows)."""
-    path = run_dir / "logs" / "train" / "scalars" / "train" / f"{name}.csv"
-    if not path.is_file():
-        return []
-    with open(path, newline="") as f:
-        return [{"step": float(step), "value": float(value)} for step, value in csv.reader(f)]
-
-
 def summary(run_dir: Path, at: list[int]) -> dict:
     probe = read_csv(run_dir / "head_start.csv")
     scores = read_csv(run_dir / "scores.csv")
     # the training log's entropy is the agent's own states' (one batch), the probe's the
     # demonstrations'
-    entropy = logged(run_dir, "entropy")
+    entropy = [
+        {"step": step, "value": value}
+        for step, value in training_scalars(RunDir(run_dir), "train/entropy")
+    ]
     out: dict = {"run": run_dir.name, "scores": {int(r["step"]): r["score"] for r in scores}}
     for step in at:
         row = at_step(probe, step)
