@@ -14,7 +14,7 @@ from pathlib import Path
 import pytest
 from hydra import compose, initialize_config_dir
 from test_resume import cartpole_trainer
-from test_train_smoke import scores, train
+from train_runs import scores, train
 
 from torchrl_saev.cli_errors import reported_errors
 from torchrl_saev.loggers import LoggerSettings, logger_problems, make_logger

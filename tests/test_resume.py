@@ -10,7 +10,7 @@ import yaml
 from cartpole import cartpole_parts
 from hydra import compose, initialize_config_dir
 from omegaconf import DictConfig
-from test_train_smoke import train
+from train_runs import train
 
 from torchrl_saev.checkpoint import load_checkpoint
 from torchrl_saev.run_dir import RunDir

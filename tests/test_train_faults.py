@@ -1,5 +1,6 @@
-"""A SIL run killed (``kill -9``) several times, twice in the middle of writing its
-checkpoint or its SIL memory, resumes to its target as if it had never stopped."""
+"""A run killed (``kill -9``) resumes to its target as if it had never stopped: a SIL run
+killed several times, twice in the middle of writing its checkpoint or its SIL memory,
+and the smoke run, continued by the same command and then resumed past its target."""
 
 from __future__ import annotations
 
@@ -13,7 +14,7 @@ import time
 import pytest
 from test_resume import scalar_steps
 from test_train_sil import SIL_SMOKE
-from test_train_smoke import scores, train
+from train_runs import scores, train
 
 from torchrl_saev.checkpoint import load_checkpoint
 from torchrl_saev.replay.sil_memory import SILMemory
@@ -105,8 +106,10 @@ def test_a_run_killed_at_random_moments_resumes_to_its_target(tmp_path):
 
 
 @pytest.mark.slow
-def test_the_same_command_with_resume_auto_continues_a_killed_run(tmp_path):
-    """As a requeued or relaunched sweep job: the command is the same each time."""
+def test_a_killed_smoke_run_continues_with_the_same_command_then_resumes_further(tmp_path):
+    """``+exp=smoke`` end to end on Pong, as a requeued or relaunched sweep job: killed
+    after its first checkpoint, the same command (``resume=auto``) continues it; then
+    ``resume=<dir>`` trains it past its first target, its schedule and videos kept."""
     run_dir = tmp_path / "run"
     command = [
         "+exp=smoke",
@@ -116,6 +119,10 @@ def test_the_same_command_with_resume_auto_continues_a_killed_run(tmp_path):
         "eval.interval=400",
         "eval.steps=100",
         "logger.log_interval=100",
+        # the lr schedule is fixed at the start: annealed over the first total_steps, the
+        # resumed steps past 1600 would train at lr 0
+        "optim.anneal_steps=4000",
+        "eval.video=true",
     ]
     checkpoint = run_dir / "checkpoints" / "last.pt"
     kill_when(start(run_dir, *command), checkpoint.exists)  # killed after its first checkpoint
@@ -123,7 +130,24 @@ def test_the_same_command_with_resume_auto_continues_a_killed_run(tmp_path):
     assert 400 <= killed_at < 1600
     train(*command, cwd=tmp_path)
     assert [int(r["step"]) for r in scores(run_dir)] == [400, 800, 1200, 1600]
-    assert load_checkpoint(checkpoint)["step"] == 1600
+    state = load_checkpoint(checkpoint)
+    assert state["step"] == 1600
+    assert state["config"]["algo"]["name"] == "a3ctb"
+    assert state["updates"] == 1600 // 20
+    first_weights = state["network"]["trunk.conv1.weight"].clone()
+    assert not list(checkpoint.parent.glob(".*.tmp"))  # a write the kill cut short is gone
+
+    train(f"resume={run_dir}", "total_steps=2400", cwd=tmp_path)
+    steps = [int(r["step"]) for r in scores(run_dir)]
+    assert steps == [400, 800, 1200, 1600, 2000, 2400]
+    state = load_checkpoint(checkpoint)
+    assert state["step"] == 2400
+    assert state["updates"] == 2400 // 20
+    assert not state["network"]["trunk.conv1.weight"].equal(first_weights)
     logged = scalar_steps(run_dir / "logs" / "train" / "scalars" / "train" / "lr.csv")
     assert logged == sorted(set(logged))  # no step counted twice
-    assert not list(checkpoint.parent.glob(".*.tmp"))  # a write the kill cut short is gone
+    assert (run_dir / "scores.png").stat().st_size > 0
+    # each test's first game, once, the replayed and the resumed runs' too
+    videos = list((run_dir / "videos").iterdir())
+    assert sorted(int(v.name.split("_")[1]) for v in videos) == steps
+    assert all(v.name.endswith(".mp4") and ".part" not in v.name for v in videos)

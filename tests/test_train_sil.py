@@ -5,7 +5,7 @@ from __future__ import annotations
 import csv
 
 import pytest
-from test_train_smoke import scores, train
+from train_runs import scores, train
 
 from torchrl_saev.checkpoint import load_checkpoint
 
