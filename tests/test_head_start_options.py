@@ -2,6 +2,8 @@
 
 from __future__ import annotations
 
+import math
+
 import numpy as np
 import pytest
 import torch
@@ -80,13 +82,30 @@ def test_transfer_kl_is_the_kl_from_the_reference_policy():
     assert float(loss(batch)["loss_transfer_kl"]) == pytest.approx(0.1 * kl, rel=1e-5)
 
 
+def test_transfer_kl_runs_neither_network_once_its_coefficient_is_0():
+    actor = linear_actor()
+    loss = TransferKLLoss(actor, kl_coeff=1.0)
+    loss.set_reference()
+    calls = []
+    for network in (actor, loss.reference):
+        network.module[0].module.register_forward_hook(lambda *_: calls.append(1))
+    batch = TensorDict({"observation": torch.randn(8, 4)}, [8])
+    loss(batch)
+    assert len(calls) == 2
+    loss.kl_coeff = 0.0  # the end of its decay
+    out = loss(batch)
+    assert len(calls) == 2
+    assert float(out["loss_transfer_kl"]) == 0.0 and not out["loss_transfer_kl"].requires_grad
+    assert math.isnan(float(out["transfer_kl"]))
+
+
 def test_transfer_kl_reference_round_trips_through_its_state():
     actor = linear_actor()
     loss = TransferKLLoss(actor)
     loss.set_reference()
     state = loss.reference_state()
-    with torch.no_grad():
-        actor.module[0].module.bias.add_(1.0)
+    with torch.no_grad():  # not the same shift of every logit: that leaves the policy as it is
+        actor.module[0].module.bias.add_(torch.tensor([1.0, 0.0, -1.0]))
     other = TransferKLLoss(actor)
     other.set_reference(state)
     batch = TensorDict({"observation": torch.randn(8, 4)}, [8])

@@ -37,7 +37,10 @@ class TransferKLLoss(LossModule):
         kl_coeff: :math:`c`, the starting coefficient (``>= 0``).
 
     ``forward`` returns ``loss_transfer_kl`` (:math:`L^{KL}`) and ``transfer_kl`` (the
-    unscaled, detached mean KL, for logging).
+    unscaled, detached mean KL, for logging). Once :math:`c_t` is 0 (the end of its
+    decay) neither network is run: ``loss_transfer_kl`` is 0 and ``transfer_kl`` NaN (not
+    measured). The two passes, the policy's second and the reference's, halved the agent
+    steps/s of a Pong run (103 against 213), and the penalty they compute weighs nothing then.
 
     Examples:
         >>> import torch
@@ -116,6 +119,12 @@ class TransferKLLoss(LossModule):
         return out.get(self.tensor_keys.logits)
 
     def forward(self, tensordict: TensorDictBase) -> TensorDictBase:
+        if not self.kl_coeff:
+            zero = torch.zeros((), device=self.kl_coeff.device)
+            return TensorDict(
+                {"loss_transfer_kl": zero, "transfer_kl": torch.full_like(zero, float("nan"))},
+                batch_size=[],
+            )
         with torch.no_grad():
             reference_logp = self._logits(self.reference, tensordict).log_softmax(-1)
         logp = self._logits(self.actor_network, tensordict).log_softmax(-1)
