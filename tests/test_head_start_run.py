@@ -29,7 +29,7 @@ def test_a_probed_run_with_critic_warmup_and_kl(tmp_path, demo_root):
         "total_steps=1200",
         "transfer.critic_warmup=600",
         "transfer.kl_coeff=0.5",
-        "transfer.kl_decay_steps=1200",
+        "transfer.kl_decay_steps=900",  # the last 300 steps run without the penalty
         "transfer.probe.interval=200",
         "transfer.probe.states=64",
     ]
@@ -57,4 +57,6 @@ def test_a_probed_run_with_critic_warmup_and_kl(tmp_path, demo_root):
     conv1 = next(v for k, v in reference.items() if k.endswith("conv1.weight"))
     trained = state["network"]["trunk.conv1.weight"]
     assert conv1.shape == trained.shape and not torch.equal(conv1, trained)
-    assert (run_dir / "logs" / "train" / "scalars" / "train" / "loss_transfer_kl.csv").is_file()
+    scalars = run_dir / "logs" / "train" / "scalars" / "train"
+    logged = [line.split(",") for line in (scalars / "loss_transfer_kl.csv").read_text().split()]
+    assert int(logged[-1][0]) > 900 and float(logged[-1][1]) == 0.0
