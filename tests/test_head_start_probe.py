@@ -11,7 +11,7 @@ from tensordict import TensorDict
 from torch import nn
 
 from torchrl_saev.optim import RMSpropTF
-from torchrl_saev.training.head_start_probe import HeadStartProbe, layer_of
+from torchrl_saev.training.head_start_probe import HeadStartProbe, layer_of, policy_stats
 from torchrl_saev.training.shared_parameters import SharedParameters
 
 
@@ -42,6 +42,24 @@ def make_probe(tmp_path, interval=100):
     return network, shared, states, probe
 
 
+def test_policy_stats_kl_is_from_the_reference():
+    """KL(reference || policy), not the reverse: told apart on policies far apart."""
+    reference = np.log(np.array([[0.7, 0.2, 0.1], [0.1, 0.1, 0.8]]))
+    logits = np.array([[0.0, 3.0, -1.0], [2.0, 1.0, -1.0]])
+    logp = logits - np.log(np.exp(logits).sum(-1, keepdims=True))
+    stats = policy_stats(
+        torch.tensor(logits, dtype=torch.float32),
+        torch.tensor(reference, dtype=torch.float32),
+        torch.tensor([1, 2]),
+    )
+    forward = float((np.exp(reference) * (reference - logp)).sum(-1).mean())
+    reverse = float((np.exp(logp) * (logp - reference)).sum(-1).mean())
+    assert abs(forward - reverse) > 0.1
+    assert stats["kl"] == pytest.approx(forward, rel=1e-5)
+    assert stats["entropy"] == pytest.approx(float(-(np.exp(logp) * logp).sum(-1).mean()), rel=1e-5)
+    assert stats["demo_accuracy"] == 0.5  # state 0's argmax is action 1; state 1's is 0, not 2
+
+
 def test_layer_names():
     assert layer_of("trunk.conv1.weight") == "conv1"
     assert layer_of("fc3.bias") == "fc3"
@@ -49,7 +67,7 @@ def test_layer_names():
 
 def test_a_row_measures_the_policy_and_each_learners_steps(tmp_path):
     network, shared, states, probe = make_probe(tmp_path)
-    reference = network(states["pixels"])[0].detach().numpy()
+    reference = network(states["pixels"])[0].detach().double().numpy()
     row0 = probe.row(0)
     assert row0["kl"] == pytest.approx(0.0, abs=1e-7)
     assert row0["a3c_steps"] == row0["sil_steps"] == 0
@@ -63,13 +81,18 @@ def test_a_row_measures_the_policy_and_each_learners_steps(tmp_path):
     shared.apply_gradients([g * 2 for g in grads], source="sil")
     row = probe.row(100)
 
-    logits = network(states["pixels"])[0].detach().numpy()
+    logits = network(states["pixels"])[0].detach().double().numpy()
     logp = logits - logits.max(-1, keepdims=True)
     logp = logp - np.log(np.exp(logp).sum(-1, keepdims=True))
     ref = reference - reference.max(-1, keepdims=True)
     ref = ref - np.log(np.exp(ref).sum(-1, keepdims=True))
     assert row["entropy"] == pytest.approx(float(-(np.exp(logp) * logp).sum(-1).mean()), rel=1e-5)
-    assert row["kl"] == pytest.approx(float((np.exp(ref) * (ref - logp)).sum(-1).mean()), rel=1e-4)
+    # a KL of ~7e-5 is a difference of nearly equal log-probabilities: its float32 error
+    # is absolute, a few ulps of the log-probabilities' size, whatever the KL's size
+    kl_tolerance = 8 * float(np.finfo(np.float32).eps) * max(np.abs(ref).max(), np.abs(logp).max())
+    kl = float((np.exp(ref) * (ref - logp)).sum(-1).mean())
+    assert kl > 10 * kl_tolerance  # the policy moved measurably
+    assert row["kl"] == pytest.approx(kl, abs=kl_tolerance)
     accuracy = float((logits.argmax(-1) == states["action"].numpy()).mean())
     assert row["demo_accuracy"] == pytest.approx(accuracy)
     assert (row["a3c_steps"], row["sil_steps"]) == (2, 1)

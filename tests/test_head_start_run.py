@@ -43,12 +43,17 @@ def test_a_probed_run_with_critic_warmup_and_kl(tmp_path, demo_root):
     warm = [r for r in rows if 0 < r["step"] < 600]
     assert warm, steps
     for row in warm:  # only the value head learned: the policy is the start's, exactly
-        assert row["kl"] == 0.0
-        assert row["a3c_update_fc2"] == row["a3c_update_conv1"] == 0.0
+        for source in ("a3c", "sil"):  # measured changes: zero means bit-identical weights
+            for layer in ("conv1", "conv2", "conv3", "fc1", "fc2"):
+                assert row[f"{source}_update_{layer}"] == 0.0, (source, layer, row["step"])
         assert row["a3c_update_fc3"] > 0
+        # the probe's forward pass and the reference's ran in different processes or thread
+        # settings; oneDNN need not give bit-equal logits (2.2e-9 seen on an AVX-512 Xeon),
+        # so identical weights give a KL of float32 noise, far below a policy that moved
+        assert row["kl"] < 1e-6
     assert sum(r["sil_steps"] for r in rows) > 0  # SIL stepped too, through the same filter
     last = rows[-1]
-    assert last["kl"] > 0 and last["a3c_update_fc2"] > 0
+    assert last["kl"] > 1e-6 and last["a3c_update_fc2"] > 0  # moved, beyond the noise
 
     state = load_checkpoint(run_dir / "checkpoints" / "last.pt")
     assert state["extra"]["probe_reference_logp"].shape[0] == 64

@@ -114,9 +114,8 @@ class HeadStartProbe:
         self._steps[record.source] += 1
         squares: dict[tuple[str, str], float] = defaultdict(float)
         for layer, grad, delta in zip(self.layers, record.grads, record.deltas, strict=True):
-            if grad is None:
-                continue
-            squares[layer, "grad"] += float(grad.square().sum())
+            if grad is not None:
+                squares[layer, "grad"] += float(grad.square().sum())
             squares[layer, "update"] += float(delta.square().sum())
         for (layer, kind), square in squares.items():
             self._sums[record.source, layer, kind] += math.sqrt(square)

@@ -32,12 +32,13 @@ from torchrl_saev.training.optim import (
 @dataclass
 class StepRecord:
     """One optimizer step as an observer of :class:`SharedParameters` sees it: which
-    learner made it (``"a3c"`` or ``"sil"``), the clipped gradients and the change of
-    each parameter (``None`` for the parameters it did not update)."""
+    learner made it (``"a3c"`` or ``"sil"``), the clipped gradients (``None`` for the
+    parameters it was not given one for) and the measured change of every parameter, so
+    that a frozen layer's zero change is observed, not assumed."""
 
     source: str
     grads: list[torch.Tensor | None]
-    deltas: list[torch.Tensor | None]
+    deltas: list[torch.Tensor]
 
 
 class SharedParameters:
@@ -119,10 +120,7 @@ class SharedParameters:
 
     def _notify(self, source: str, before: list[torch.Tensor]) -> None:
         grads = [p.grad for p in self.params]
-        deltas = [
-            None if p.grad is None else p.detach() - old
-            for p, old in zip(self.params, before, strict=True)
-        ]
+        deltas = [p.detach() - old for p, old in zip(self.params, before, strict=True)]
         record = StepRecord(source, grads, deltas)
         for observer in self.observers:
             observer(record)
