@@ -55,12 +55,15 @@ def test_the_wheel_and_sdist_carry_every_config(dist):
     assert conf_files(ROOT / "conf") <= packaged
     assert "torchrl_saev/data/demo_manifest.json" in names
     assert not any(n.startswith("conf/") for n in names)  # only inside the package
+    # the published pre-trained networks stay in the repository (docs/results/pretrained)
+    assert not any(n.endswith(".pt") or "pretrained/" in n for n in names)
     (sdist,) = dist.glob("*.tar.gz")
     import tarfile
 
     with tarfile.open(sdist) as tar:
         members = {m.name.split("/", 1)[1] for m in tar.getmembers() if "/" in m.name}
     assert {f"conf/{name}" for name in conf_files(ROOT / "conf")} <= members
+    assert not any(n.endswith(".pt") or "pretrained/" in n for n in members)
 
 
 @pytest.fixture(scope="module")

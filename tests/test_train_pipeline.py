@@ -8,9 +8,11 @@ import subprocess
 import sys
 
 import pytest
+import yaml
 from test_train_sil import logged
 
 from torchrl_saev.checkpoint import load_checkpoint
+from torchrl_saev.pretraining import published
 
 
 def run_train(overrides: list[str], cwd) -> subprocess.CompletedProcess:
@@ -61,4 +63,25 @@ def test_pretrain_transfer_demos_sil(tmp_path, demo_root, monkeypatch):
         tmp_path,
     )
     assert "reusing the cached pre-training" in second.stderr + second.stdout
+    assert list((tmp_path / "cache").glob("*.pt")) == [cached]
+    (start,) = yaml.safe_load((run_dir / "provenance.yaml").read_text())
+    assert start["network"] == {
+        "file": str(cached),
+        "sha256": published.sha256_file(cached),
+        "published": None,
+    }
+
+    # a published copy of it, by short name: no pre-training, and the run records it
+    folder = tmp_path / "pretrained"
+    published.publish(cached, folder, "Pong_test_s0", {"command": "test"})
+    monkeypatch.setenv(published.PUBLISHED_ENV, str(folder))
+    third = tmp_path / "third"
+    run_train(
+        [*common, f"run_dir={third}", "total_steps=80", "eval.interval=80"]
+        + ["pretrain.checkpoint=Pong_test_s0"],
+        tmp_path,
+    )
+    (start,) = yaml.safe_load((third / "provenance.yaml").read_text())
+    assert start["network"]["published"] == "Pong_test_s0"
+    assert start["network"]["sha256"] == published.sha256_file(folder / "Pong_test_s0.pt")
     assert list((tmp_path / "cache").glob("*.pt")) == [cached]

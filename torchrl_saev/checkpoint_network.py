@@ -1,9 +1,10 @@
 """The network of any checkpoint the library writes, with the game and frames it plays.
 
 A training checkpoint (``<run>/checkpoints/last.pt``), a pre-training one
-(``<run>/pretrain/last.pt``, or a cached entry of ``$TORCHRL_SAEV_CACHE/pretrain``) or a
-run directory (its training checkpoint, else its pre-training one) give the same thing:
-the paper's network with the checkpoint's weights, and the env settings it was trained
+(``<run>/pretrain/last.pt``, a cached entry of ``$TORCHRL_SAEV_CACHE/pretrain``, or a
+published network, by file or short name, e.g. ``MsPacman_sl_v_ae_s0``) or a run
+directory (its training checkpoint, else its pre-training one) give the same thing: the
+paper's network with the checkpoint's weights, and the env settings it was trained
 with, so that ``play`` and ``inspect`` show the policy as it was trained.
 """
 
@@ -19,6 +20,7 @@ from torchrl_saev.checkpoint import CheckpointError, load_checkpoint
 from torchrl_saev.envs.atari import AtariFrames
 from torchrl_saev.envs.games import resolve_game
 from torchrl_saev.models import A3CNetwork
+from torchrl_saev.pretraining import published
 from torchrl_saev.reporting.runs import format_steps
 from torchrl_saev.run_dir import RunDir
 from torchrl_saev.training.atari_parts import AtariEnvMaker
@@ -43,11 +45,16 @@ class CheckpointNetwork:
 
 
 def checkpoint_file(path: str | os.PathLike) -> Path:
-    """``path`` itself, or the checkpoint of the run directory ``path``."""
-    path = Path(path)
+    """``path`` itself, the published network of that short name
+    (:mod:`~torchrl_saev.pretraining.published`), or the checkpoint of the run directory
+    ``path``; a published network whose sha256 is not its manifest's is refused."""
+    given, path = path, published.resolve(path)
     if not path.is_dir():
         if not path.is_file():
-            raise CheckpointError(f"{path}: no such checkpoint file or run directory")
+            raise CheckpointError(f"{given}: no run directory, {published.missing_message(given)}")
+        problem = published.digest_problem(path)
+        if problem is not None:
+            raise CheckpointError(f"{path} {problem}")
         return path
     run = RunDir(path)
     for candidate in (run.checkpoint, run.pretrain_checkpoint):

@@ -7,12 +7,14 @@ the chosen (argmax) action's logit and for the value, and the gradient saliency 
 (:mod:`torchrl_saev.reporting.saliency`; the ``inspect`` extra).
 
 A checkpoint is a training checkpoint (``<run>/checkpoints/last.pt``), a pre-training one
-(``<run>/pretrain/last.pt`` or a cached ``<game>_<name>_<hash>.pt``) or a run directory
-(its training checkpoint, else its pre-training one).
+(``<run>/pretrain/last.pt``, a cached ``<game>_<name>_<hash>.pt`` or a published network,
+by file or short name) or a run directory (its training checkpoint, else its pre-training
+one).
 
 Examples::
 
     python -m torchrl_saev.inspect ~/.cache/torchrl_saev/pretrain/Pong_sl_*.pt --game Pong
+    python -m torchrl_saev.inspect MsPacman_sl_v_ae_s0 --game MsPacman
     python -m torchrl_saev.inspect runs/a runs/b --game Pong --episodes 2 --labels A B
 """
 
@@ -93,7 +95,9 @@ def _parser() -> argparse.ArgumentParser:
         prog="python -m torchrl_saev.inspect", description=__doc__.split("\n\n")[1]
     )
     parser.add_argument(
-        "checkpoints", nargs="+", type=Path, help="checkpoints (.pt) or run directories"
+        "checkpoints",
+        nargs="+",
+        help="checkpoints (.pt), run directories or published networks' short names",
     )
     parser.add_argument("--game", required=True, help="the game, e.g. Pong")
     parser.add_argument("--states", type=positive_int, default=8, help="demonstration states (8)")

@@ -1,8 +1,10 @@
-"""``python -m torchrl_saev.play <run dir or checkpoint> [--games 3] [--video out.mp4] [--greedy]``
+"""``python -m torchrl_saev.play <run dir, checkpoint or published network> [--games 3]
+[--video out.mp4] [--greedy]``
 
 Plays whole games with a checkpoint's policy on the testing env (raw game scores, the
 env settings it was trained with) and prints each game's score. A pre-training
-checkpoint plays its policy head: the step-0 policy that a transfer starts from.
+checkpoint plays its policy head: the step-0 policy that a transfer starts from; a
+published network's short name (``MsPacman_sl_v_ae_s0``) plays the study's.
 ``--video`` writes every game played into one mp4 of the raw RGB screens, headless (the
 ``video`` extra). Actions are sampled from the policy, as the paper's testing does;
 ``--greedy`` takes the most probable one.
@@ -102,7 +104,9 @@ def _parser() -> argparse.ArgumentParser:
         prog="python -m torchrl_saev.play", description=__doc__.split("\n\n")[1]
     )
     parser.add_argument(
-        "path", help="a run directory, or a training or pre-training checkpoint (.pt)"
+        "path",
+        help="a run directory, a training or pre-training checkpoint (.pt), or a published "
+        "network's short name (docs/results/pretrained/manifest.yaml)",
     )
     parser.add_argument(
         "--games", type=positive_int, default=3, help="whole games to play (default 3)"

@@ -12,7 +12,9 @@ updates and at the end (rerunning with the same run directory, or ``resume=<dir>
 continues from it with the optimizer and RNG states), logs through TorchRL's
 loggers into ``<logger.dir>/pretrain``, and stores the final checkpoint in the
 cache ``<cache_dir>/<game>_<name>_<hash>.pt`` that every run with the same
-pre-training configuration reuses. It prints that path.
+pre-training configuration reuses. It prints that path. Each start is recorded in
+``<run_dir>/provenance.yaml`` (command, commit, machine), which publishing the network
+(``python -m torchrl_saev.reporting.results_page publish``) reads.
 """
 
 from __future__ import annotations
@@ -30,6 +32,7 @@ from torchrl_saev.envs.games import resolve_game
 from torchrl_saev.loggers import LoggerSettings
 from torchrl_saev.packaged_conf import CONFIG_PATH
 from torchrl_saev.pretraining import DemoSource, PretrainJob, PretrainSettings, run_pretraining
+from torchrl_saev.provenance import record_start
 from torchrl_saev.return_space import ReturnSpace
 from torchrl_saev.run_dir import RunDir
 from torchrl_saev.settings import check_pretrain_settings, run_dir_of
@@ -40,12 +43,7 @@ from torchrl_saev.typed_config import from_mapping
 def return_space(cfg: DictConfig) -> ReturnSpace:
     """The learners' return space: ``loss.gamma``, ``algo.transformed``,
     ``algo.clip_rewards`` and ``loss.reward_shift``."""
-    return ReturnSpace(
-        gamma=float(cfg.loss.gamma),
-        transformed=bool(cfg.algo.get("transformed", False)),
-        clip_rewards=bool(cfg.algo.get("clip_rewards", False)),
-        reward_shift=float(cfg.loss.get("reward_shift") or 0.0),
-    )
+    return ReturnSpace.of_settings(cfg.loss, cfg.algo)
 
 
 def pretrain_job(cfg: DictConfig) -> PretrainJob:
@@ -93,6 +91,8 @@ def main(cfg: DictConfig) -> None:
     with reported_errors("pretrain"):
         cfg = stored_pretrain_config(cfg) if cfg.resume else cfg
         check_pretrain_settings(cfg)
+        # what publishing its network records: command, commit, machine
+        record_start(RunDir(run_dir_of(cfg)).provenance)
         print(run_pretraining(pretrain_job(cfg)))
 
 

@@ -89,3 +89,14 @@ def record_start(path: Path) -> dict[str, Any]:
     text = yaml.safe_dump([*(entries or []), entry], sort_keys=False).encode()
     atomic_write(path, lambda f: f.write(text))
     return entry
+
+
+def record_network(path: Path, network: dict[str, Any]) -> None:
+    """Adds ``network`` (the pre-trained network this start transferred from: its file,
+    sha256 and published name) to the last entry of the YAML list at ``path``."""
+    entries = yaml.safe_load(path.read_text()) if path.exists() else None
+    if not entries:
+        raise ValueError(f"{path}: no start recorded to add the network to")
+    entries[-1]["network"] = network
+    text = yaml.safe_dump(entries, sort_keys=False).encode()
+    atomic_write(path, lambda f: f.write(text))

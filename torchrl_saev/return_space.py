@@ -87,6 +87,17 @@ class ReturnSpace:
             reward_shift=float(stored.get("reward_shift", 0.0)),
         )
 
+    @classmethod
+    def of_settings(cls, loss: Mapping[str, Any], algo: Mapping[str, Any]) -> ReturnSpace:
+        """The learners' space from the ``loss`` and ``algo`` settings: ``loss.gamma``,
+        ``algo.transformed``, ``algo.clip_rewards`` and ``loss.reward_shift``."""
+        return cls(
+            gamma=float(loss["gamma"]),
+            transformed=bool(algo.get("transformed", False)),
+            clip_rewards=bool(algo.get("clip_rewards", False)),
+            reward_shift=float(loss.get("reward_shift") or 0.0),
+        )
+
     def cache_key(self) -> dict[str, Any]:
         """The pre-training cache key's ``"returns"`` entry; ``reward_shift`` only when
         used, so that the caches written before it existed stay valid."""

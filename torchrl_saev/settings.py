@@ -23,7 +23,10 @@ from torchrl_saev.data.selection import demo_episodes
 from torchrl_saev.envs.games import UnknownGameError, resolve_game
 from torchrl_saev.game_video import video_problem
 from torchrl_saev.loggers import LoggerSettings, logger_problems
+from torchrl_saev.pretraining import published
+from torchrl_saev.pretraining.cache import given_checkpoint_problem
 from torchrl_saev.pretraining.config import settings_problems
+from torchrl_saev.return_space import ReturnSpace
 from torchrl_saev.training.collector import actors_per_worker
 from torchrl_saev.training.optim import OPTIMIZERS
 from torchrl_saev.training.sil_learner import SIL_MODES
@@ -179,9 +182,27 @@ def pretrain_problems(cfg: DictConfig) -> list[str]:
     if p.name == "none":
         return [f"pretrain=none: choose a pre-training ({', '.join(PRETRAIN_OPTIONS)})"]
     problems = settings_problems(OmegaConf.to_container(p, resolve=True))
-    if p.get("checkpoint") and not Path(str(p.checkpoint)).expanduser().is_file():
-        problems.append(f"pretrain.checkpoint={p.checkpoint}: no such file")
+    if p.get("checkpoint"):
+        _add(problems, checkpoint_setting_problem(cfg))
     return problems
+
+
+def checkpoint_setting_problem(cfg: DictConfig) -> str | None:
+    """Why ``pretrain.checkpoint`` (a file or a published network's short name) cannot
+    start this run: missing, or :func:`~torchrl_saev.pretraining.cache.given_checkpoint_problem`."""
+    given = str(cfg.pretrain.checkpoint)
+    path = published.resolve(given)
+    if not path.is_file():
+        return f"pretrain.checkpoint={given}: {published.missing_message(given)}"
+    try:
+        game = resolve_game(str(cfg.game))
+    except UnknownGameError:
+        return None  # reported as game=
+    space = ReturnSpace.of_settings(cfg.loss, cfg.algo)
+    problem = given_checkpoint_problem(
+        path, game, int(cfg.env.input_size), int(cfg.env.frame_stack), space
+    )
+    return None if problem is None else f"pretrain.checkpoint={path} {problem}"
 
 
 def _demo_problem(cfg: DictConfig) -> str | None:

@@ -26,7 +26,7 @@ from torchrl_saev.envs import resolve_game
 from torchrl_saev.launchers import launcher_problem
 from torchrl_saev.packaged_conf import CONFIG_PATH, conf_dir
 from torchrl_saev.pretrain import pretrain_job, return_space
-from torchrl_saev.provenance import record_start
+from torchrl_saev.provenance import record_network, record_start
 from torchrl_saev.reporting.curves import plot_run_scores
 from torchrl_saev.return_space import ReturnSpace
 from torchrl_saev.run_dir import RunDir
@@ -140,6 +140,7 @@ def transfer_pretrained(cfg: DictConfig, modules, space: ReturnSpace) -> list[st
     if cfg.pretrain.name == "none":
         return []
     from torchrl_saev.pretraining import run_pretraining
+    from torchrl_saev.pretraining.published import network_record
     from torchrl_saev.transfer import TransferError, load_pretrained
 
     path = run_pretraining(pretrain_job(cfg))
@@ -158,6 +159,7 @@ def transfer_pretrained(cfg: DictConfig, modules, space: ReturnSpace) -> list[st
     except TransferError as err:
         raise TransferError(f"{path}: {err}") from None
     log.info("transferred %s from %s", ", ".join(copied), path)
+    record_network(RunDir(cfg.run_dir).provenance, network_record(path))
     return copied
 
 

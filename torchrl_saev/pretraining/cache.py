@@ -10,11 +10,10 @@ pre-trained once.
 
 from __future__ import annotations
 
-import hashlib
-import json
 import logging
 import os
 import warnings
+from collections.abc import Mapping
 from pathlib import Path
 from typing import Any
 
@@ -23,9 +22,12 @@ import torch
 from torchrl_saev.checkpoint import CheckpointError, load_checkpoint, read_failure, save_checkpoint
 from torchrl_saev.envs.games import minimal_action_set
 from torchrl_saev.models import make_a3c_modules
+from torchrl_saev.pretraining import published
 from torchrl_saev.pretraining.claim import claim
-from torchrl_saev.pretraining.config import PretrainJob
+from torchrl_saev.pretraining.config import PretrainJob, key_digest
 from torchrl_saev.pretraining.loop import pretrain
+from torchrl_saev.return_space import ReturnSpace
+from torchrl_saev.transfer import stored_return_space
 
 log = logging.getLogger("torchrl_saev.pretrain")
 
@@ -43,8 +45,7 @@ def default_cache_dir() -> Path:
 def cache_path(job: PretrainJob) -> Path:
     """``<cache_dir>/<game>_<name>_<hash>.pt`` for this pre-training configuration."""
     root = job.settings.cache_dir or default_cache_dir()
-    digest = hashlib.sha256(json.dumps(job.key(), sort_keys=True).encode()).hexdigest()
-    return Path(root) / f"{job.game}_{job.settings.name}_{digest[:16]}.pt"
+    return Path(root) / f"{job.game}_{job.settings.name}_{key_digest(job.key())}.pt"
 
 
 def _key_difference(stored: object, key: dict[str, Any]) -> str:
@@ -55,11 +56,11 @@ def _key_difference(stored: object, key: dict[str, Any]) -> str:
     return f"is another configuration's ({values})"
 
 
-def _shape_problem(network: dict, job: PretrainJob) -> str | None:
+def _shape_problem(network: dict, game: str, input_size: int, frame_stack: int) -> str | None:
     # a throw-away network for its shapes; forked RNG so checking leaves the seed's stream as is
     with torch.random.fork_rng(devices=[]):
         expected = make_a3c_modules(
-            len(minimal_action_set(job.game)), job.input_size, job.frame_stack
+            len(minimal_action_set(game)), input_size, frame_stack
         ).network.state_dict()
     for name, tensor in expected.items():
         stored = network.get(name)
@@ -69,33 +70,80 @@ def _shape_problem(network: dict, job: PretrainJob) -> str | None:
     return None
 
 
-def checkpoint_problem(path: Path, job: PretrainJob, *, check_key: bool) -> str | None:
-    """Why the pre-training checkpoint at ``path`` cannot be used for ``job``, or None.
+def _space_problem(state: Mapping[str, Any], space: ReturnSpace) -> str | None:
+    trained = stored_return_space(state)
+    if trained is not None and trained != space:
+        return (
+            f"has a value head trained on {trained.describe()}, this run's learner uses "
+            f"{space.describe()}"
+        )
+    return None
 
-    The file must load, be pre-trained on ``job``'s game and hold a ``"network"`` whose
-    layers have the shapes of ``job``'s network; with ``check_key`` its stored ``"key"``
-    must also be :meth:`PretrainJob.key` of ``job`` (a cache file must be this configuration's,
-    a user's ``pretrain.checkpoint`` may come from any pre-training).
-    """
+
+def _read(path: Path) -> dict | str:
+    """The checkpoint at ``path``, or why it is none."""
     try:
         state = load_checkpoint(path)
     except CheckpointError as err:
         return f"cannot be read as a checkpoint ({read_failure(err.__cause__ or err)})"
     if not isinstance(state, dict):
         return f"holds a {type(state).__name__}, not a checkpoint dict"
-    if state.get("game") != job.game:
-        return f"was pre-trained on {state.get('game')!r}, not {job.game!r}"
-    if check_key and state.get("key") != job.key():
-        return _key_difference(state.get("key"), job.key())
+    return state
+
+
+def _state_problem(state: dict, game: str, input_size: int, frame_stack: int) -> str | None:
+    if state.get("game") != game:
+        return f"was pre-trained on {state.get('game')!r}, not {game!r}"
     network = state.get("network")
     if not isinstance(network, dict):
         return "has no 'network' weights"
-    return _shape_problem(network, job)
+    size = state.get("input_size", input_size)
+    if size != input_size:  # 84 and 88 give conv layers of the same shapes
+        return f"was pre-trained on {size}x{size} inputs, this run's are {input_size}x{input_size}"
+    return _shape_problem(network, game, input_size, frame_stack)
+
+
+def given_checkpoint_problem(
+    path: Path, game: str, input_size: int, frame_stack: int, space: ReturnSpace
+) -> str | None:
+    """Why the file ``path`` cannot start a run of ``game`` whose learner uses the return
+    space ``space``, or None: a published network whose sha256 is not its manifest's
+    (:func:`~torchrl_saev.pretraining.published.digest_problem`), a file that does not
+    load, another game's, layers of other shapes than the network for ``input_size`` and
+    ``frame_stack``, or a value head trained on another return space."""
+    problem = published.digest_problem(path)
+    if problem is not None:
+        return problem
+    state = _read(path)
+    if isinstance(state, str):
+        return state
+    return _state_problem(state, game, input_size, frame_stack) or _space_problem(state, space)
+
+
+def checkpoint_problem(path: Path, job: PretrainJob, *, check_key: bool) -> str | None:
+    """Why the pre-training checkpoint at ``path`` cannot be used for ``job``, or None.
+
+    With ``check_key`` (a cache file) it must load, be of ``job``'s configuration (its
+    stored ``"key"`` is :meth:`PretrainJob.key`) and game, and hold a ``"network"`` of
+    ``job``'s shapes. Without it (a user's ``pretrain.checkpoint``, which may come from
+    any pre-training): :func:`given_checkpoint_problem`.
+    """
+    if not check_key:
+        return given_checkpoint_problem(
+            path, job.game, job.input_size, job.frame_stack, job.return_space
+        )
+    state = _read(path)
+    if isinstance(state, str):
+        return state
+    if state.get("game") == job.game and state.get("key") != job.key():
+        return _key_difference(state.get("key"), job.key())
+    return _state_problem(state, job.game, job.input_size, job.frame_stack)
 
 
 def run_pretraining(job: PretrainJob) -> Path:
-    """The pre-trained checkpoint for ``job``: ``settings.checkpoint`` when given, else the
-    cached one of the same configuration, else a new pre-training stored in the cache.
+    """The pre-trained checkpoint for ``job``: ``settings.checkpoint`` (a file, or a
+    published network's short name) when given, else the cached one of the same
+    configuration, else a new pre-training stored in the cache.
 
     A cache file that does not pass :func:`checkpoint_problem` (torn, another
     configuration's or game's, other shapes) is pre-trained again with a warning naming
@@ -104,9 +152,10 @@ def run_pretraining(job: PretrainJob) -> Path:
     """
     given = job.settings.checkpoint
     if given:
-        path = Path(given).expanduser()
+        path = published.resolve(given)
         if not path.is_file():
-            raise CheckpointError(f"pretrain.checkpoint={path} does not exist")
+            problem = published.missing_message(given)
+            raise CheckpointError(f"pretrain.checkpoint={given}: {problem}")
         problem = checkpoint_problem(path, job, check_key=False)
         if problem is not None:
             raise CheckpointError(f"pretrain.checkpoint={path} {problem}")

@@ -4,6 +4,8 @@ return space. ``python -m torchrl_saev.pretrain`` and ``torchrl_saev.train`` bui
 
 from __future__ import annotations
 
+import hashlib
+import json
 from collections.abc import Mapping
 from dataclasses import asdict, dataclass, field
 from pathlib import Path
@@ -23,6 +25,12 @@ NOT_HASHED = (
     "eval_interval",
     "checkpoint_interval",
 )
+
+
+def key_digest(key: Mapping[str, Any]) -> str:
+    """The 16 hex digits that name a pre-training's :meth:`PretrainJob.key` in its cache
+    file (``<game>_<name>_<digest>.pt``)."""
+    return hashlib.sha256(json.dumps(key, sort_keys=True).encode()).hexdigest()[:16]
 
 
 @dataclass(frozen=True)

@@ -6,11 +6,14 @@ copy of each run instead, ``<results>/runs/<run name>/``: its ``scores.csv``,
 ``config.yaml``, ``provenance.yaml`` and ``summary.yaml`` (agent steps/s, the SIL:A3C sample
 ratio and wall time, read from the training log, and the run's command). Beside them,
 ``random.csv`` (:mod:`~torchrl_saev.reporting.random_policy`), ``pretrain.csv`` (each
-pre-training's final accuracy, loss terms and wall time) and ``demos.csv`` (the
-demonstrations' scores, the paper's Table 1).
+pre-training's final accuracy, loss terms and wall time), ``demos.csv`` (the
+demonstrations' scores, the paper's Table 1) and ``pretrained/`` (the published networks
+and their manifest, :mod:`~torchrl_saev.reporting.published_networks`).
 
     python -m torchrl_saev.reporting.results_page collect <sweep or run dirs> --into docs/results
     python -m torchrl_saev.reporting.results_page pretrain <pretrain run dir> --into docs/results
+    python -m torchrl_saev.reporting.results_page publish <pretrain run dir> --name <short name> \
+        --into docs/results
     python -m torchrl_saev.reporting.results_page demos --root <demos root> --into docs/results
     python -m torchrl_saev.reporting.results_page tables docs/results
 
@@ -31,6 +34,15 @@ from pathlib import Path
 import yaml
 from omegaconf import OmegaConf
 
+from torchrl_saev.pretraining import published
+from torchrl_saev.reporting.published_networks import (
+    PRETRAINED,
+    STEP0_STEPS,
+    made_by,
+    network_cell,
+    networks_table,
+    publish_run,
+)
 from torchrl_saev.reporting.runs import (
     ReportError,
     format_steps,
@@ -43,7 +55,17 @@ from torchrl_saev.reporting.training_log import training_scalars
 from torchrl_saev.run_dir import RunDir
 
 SUMMARY = "summary.yaml"
-PRETRAIN_HEADER = ("game", "pretraining", "updates", "accuracy", "losses", "wall_time_s", "source")
+PRETRAIN_HEADER = (
+    "game",
+    "pretraining",
+    "updates",
+    "accuracy",
+    "losses",
+    "wall_time_s",
+    "source",
+    "network",
+    "beside",
+)
 #: the last logged points averaged for a pre-training's "final" numbers (its log lines
 #: are single minibatches of 32, too noisy alone)
 FINAL_POINTS = 10
@@ -87,10 +109,14 @@ def collect_run(run: RunDir, into: Path) -> Path:
     return dest.path
 
 
-def pretrain_row(run_dir: Path, wall_time_s: float | None = None) -> dict:
+def pretrain_row(
+    run_dir: Path, wall_time_s: float | None = None, network: str = "", beside: str = ""
+) -> dict:
     """A pre-training run's final numbers: the mean of its last :data:`FINAL_POINTS`
     logged accuracies and loss terms, its update count and wall time (``wall_time_s``
-    when its checkpoint predates the stored one)."""
+    when its checkpoint predates the stored one); ``network``: the published network's
+    short name, ``beside``: what else ran on the machine meanwhile (a pre-training's
+    result does not depend on it, its wall time does)."""
     from torchrl_saev.checkpoint import load_checkpoint
 
     run = RunDir(run_dir)
@@ -111,6 +137,8 @@ def pretrain_row(run_dir: Path, wall_time_s: float | None = None) -> dict:
         "losses": " ".join(f"{k}={v:.4g}" for k, v in means.items()),
         "wall_time_s": "" if wall is None else round(float(wall)),
         "source": "checkpoint" if "wall_time" in state else "given",
+        "network": network,
+        "beside": beside,
     }
 
 
@@ -138,6 +166,13 @@ def demos_row(root: Path, game: str) -> dict:
 
 
 def _append_csv(path: Path, header: Sequence[str], row: dict) -> None:
+    """Appends ``row``; a file of an older header is rewritten with ``header`` first (its
+    rows keep their values, blank in the new columns)."""
+    old = _read_csv(path)
+    if old and list(old[0]) != list(header):
+        path.unlink()
+        for kept in old:
+            _append_csv(path, header, {k: kept.get(k) or "" for k in header})
     new = not path.exists()
     path.parent.mkdir(parents=True, exist_ok=True)
     with open(path, "a", newline="") as f:
@@ -170,6 +205,7 @@ class PublishedRun:
         self.starts = prov or []
         config = OmegaConf.load(run.config)
         self.testing = (int(config.eval.steps), int(config.eval.num_envs))
+        self.pretrained = OmegaConf.select(config, "pretrain.name", default="none") != "none"
 
 
 def published_runs(results: Path) -> list[PublishedRun]:
@@ -208,7 +244,8 @@ def score_table(runs: Sequence[PublishedRun], game: str, results: Path) -> list[
 
 
 def runs_table(runs: Sequence[PublishedRun]) -> list[str]:
-    """Per run: agent steps/s, SIL:A3C ratio, wall time, machine, commit, command."""
+    """Per run: agent steps/s, SIL:A3C ratio, wall time, machine, commit, the network it
+    started from, command."""
     lines = [
         _row(
             [
@@ -220,10 +257,11 @@ def runs_table(runs: Sequence[PublishedRun]) -> list[str]:
                 "wall time",
                 "machine",
                 "commit",
+                "network",
                 "command",
             ]
         ),
-        _row(["---"] * 9),
+        _row(["---"] * 10),
     ]
     for run in runs:
         s = run.summary
@@ -244,6 +282,7 @@ def runs_table(runs: Sequence[PublishedRun]) -> list[str]:
                     f"{hours:.2f} h",
                     machine,
                     commit,
+                    network_cell(first, run.pretrained),
                     f"`{s.get('command', '')}`",
                 ]
             )
@@ -262,15 +301,17 @@ def pretrain_table(results: Path) -> list[str]:
                 "training accuracy (last 1,000 updates)",
                 "loss terms (last 1,000 updates)",
                 "wall time",
+                "published network",
+                "what else ran",
             ]
         ),
-        _row(["---"] * 6),
+        _row(["---"] * 8),
     ]
     for r in rows:
         wall = f"{int(r['wall_time_s']) / 60:.0f} min" if r["wall_time_s"] else "?"
-        lines.append(
-            _row([r["game"], r["pretraining"], r["updates"], r["accuracy"], r["losses"], wall])
-        )
+        network = f"`{r['network']}`" if r.get("network") else "not published"
+        cells = [r["game"], r["pretraining"], r["updates"], r["accuracy"], r["losses"], wall]
+        lines.append(_row([*cells, network, r.get("beside") or "not recorded"]))
     return lines
 
 
@@ -286,6 +327,8 @@ def tables(results: Path) -> str:
     out += ["### Runs", "", *runs_table(runs), ""]
     if (results / "pretrain.csv").is_file():
         out += ["### Pre-training", "", *pretrain_table(results), ""]
+    if published.read_manifest(results / PRETRAINED):
+        out += ["### Published pre-trained networks", "", *networks_table(results), ""]
     return "\n".join(out)
 
 
@@ -299,6 +342,15 @@ def main(argv: Sequence[str] | None = None) -> int:
     pretrain.add_argument("run_dir", type=Path)
     pretrain.add_argument("--into", type=Path, required=True)
     pretrain.add_argument("--wall-time", type=float, default=None, help="seconds, if unknown")
+    pretrain.add_argument("--network", default="", help="its published network's short name")
+    pretrain.add_argument("--beside", default="", help="what else ran on the machine meanwhile")
+    publish = commands.add_parser("publish", help="publish a pre-training's network")
+    publish.add_argument("run_dir", type=Path)
+    publish.add_argument("--name", required=True, help="short name, e.g. MsPacman_sl_v_ae_s0")
+    publish.add_argument("--into", type=Path, required=True)
+    publish.add_argument("--test-steps", type=int, default=STEP0_STEPS)
+    for key in ("command", "commit", "machine"):
+        publish.add_argument(f"--{key}", help=f"the pre-training's {key}, if not recorded")
     demos = commands.add_parser("demos", help="write demos.csv (Table 1) from demo.db")
     demos.add_argument("--root", type=Path, required=True)
     demos.add_argument("--game", nargs="+", default=["MsPacman", "Pong"])
@@ -314,9 +366,16 @@ def main(argv: Sequence[str] | None = None) -> int:
         for game in args.game:
             _append_csv(args.into / "demos.csv", DEMOS_HEADER, demos_row(args.root, game))
     elif args.command == "pretrain":
-        _append_csv(
-            args.into / "pretrain.csv", PRETRAIN_HEADER, pretrain_row(args.run_dir, args.wall_time)
-        )
+        row = pretrain_row(args.run_dir, args.wall_time, args.network, args.beside)
+        _append_csv(args.into / "pretrain.csv", PRETRAIN_HEADER, row)
+    elif args.command == "publish":
+        given = {k: getattr(args, k) for k in ("command", "commit", "machine")}
+        made = {
+            "accuracy": pretrain_row(args.run_dir)["accuracy"],
+            **made_by(args.run_dir, given),
+        }
+        entry = publish_run(args.run_dir, args.into, args.name, made, args.test_steps)
+        print(yaml.safe_dump({args.name: entry}, sort_keys=False))
     else:
         print(tables(args.results))
     return 0
