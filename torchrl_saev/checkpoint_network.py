@@ -16,11 +16,11 @@ from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
 
+import torchrl_saev.pretraining.published as published
 from torchrl_saev.checkpoint import CheckpointError, load_checkpoint
 from torchrl_saev.envs.atari import AtariFrames
 from torchrl_saev.envs.games import resolve_game
 from torchrl_saev.models import A3CNetwork
-from torchrl_saev.pretraining import published
 from torchrl_saev.reporting.runs import format_steps
 from torchrl_saev.run_dir import RunDir
 from torchrl_saev.training.atari_parts import AtariEnvMaker

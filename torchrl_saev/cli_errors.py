@@ -27,7 +27,7 @@ from torchrl_saev.envs.games import UnknownGameError
 from torchrl_saev.game_video import VideoUnavailable
 from torchrl_saev.reporting.runs import ReportError
 from torchrl_saev.return_space import ReturnSpaceError
-from torchrl_saev.settings import SettingsError
+from torchrl_saev.settings_error import SettingsError
 from torchrl_saev.training.resume import ResumeError
 from torchrl_saev.transfer import TransferError
 from torchrl_saev.typed_config import ConfigError

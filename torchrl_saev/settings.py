@@ -19,14 +19,16 @@ from pathlib import Path
 import torch
 from omegaconf import DictConfig, OmegaConf
 
+import torchrl_saev.pretraining.published as published
 from torchrl_saev.data.selection import demo_episodes
 from torchrl_saev.envs.games import UnknownGameError, resolve_game
 from torchrl_saev.game_video import video_problem
 from torchrl_saev.loggers import LoggerSettings, logger_problems
-from torchrl_saev.pretraining import published
 from torchrl_saev.pretraining.cache import given_checkpoint_problem
 from torchrl_saev.pretraining.config import settings_problems
 from torchrl_saev.return_space import ReturnSpace
+from torchrl_saev.settings_error import SettingsError as SettingsError  # public here too
+from torchrl_saev.settings_error import raise_problems
 from torchrl_saev.training.collector import actors_per_worker
 from torchrl_saev.training.optim import OPTIMIZERS
 from torchrl_saev.training.sil_learner import SIL_MODES
@@ -36,25 +38,8 @@ from torchrl_saev.typed_config import from_mapping
 PRETRAIN_OPTIONS = ("sl", "sl_v", "sl_v_ae", "ae")
 
 
-class SettingsError(ValueError):
-    """Settings that cannot work; ``problems`` holds one line per key."""
-
-    def __init__(self, problems: list[str]):
-        self.problems = list(problems)
-        super().__init__(
-            f"{len(self.problems)} invalid setting(s):\n"
-            + "\n".join(f"  {p}" for p in self.problems)
-        )
-
-
 def _add(problems: list[str], *found: str | None) -> None:
     problems.extend(p for p in found if p)
-
-
-def raise_problems(problems: list[str]) -> None:
-    """Raises a :class:`SettingsError` listing ``problems``, if there are any."""
-    if problems:
-        raise SettingsError(problems)
 
 
 def _number(

@@ -192,7 +192,7 @@ def load_demonstrations(cfg: DictConfig, sil, space: ReturnSpace) -> int:
 def run(cfg: DictConfig):
     """Builds everything from ``cfg`` and trains; returns the final :class:`TestingScore`.
 
-    Raises :class:`~torchrl_saev.settings.SettingsError` before any work if a setting
+    Raises :class:`~torchrl_saev.settings_error.SettingsError` before any work if a setting
     cannot work."""
     check_settings(cfg)
     record_start(RunDir(cfg.run_dir).provenance)

@@ -19,10 +19,10 @@ from typing import Any
 
 import torch
 
+import torchrl_saev.pretraining.published as published
 from torchrl_saev.checkpoint import CheckpointError, load_checkpoint, read_failure, save_checkpoint
 from torchrl_saev.envs.games import minimal_action_set
 from torchrl_saev.models import make_a3c_modules
-from torchrl_saev.pretraining import published
 from torchrl_saev.pretraining.claim import claim
 from torchrl_saev.pretraining.config import PretrainJob, key_digest
 from torchrl_saev.pretraining.loop import pretrain

@@ -20,7 +20,7 @@ from typing import Any
 
 import yaml
 
-from torchrl_saev.pretraining import published
+import torchrl_saev.pretraining.published as published
 from torchrl_saev.training.testing_score import GymTestingPlayer, TestingScore
 
 PRETRAINED = "pretrained"

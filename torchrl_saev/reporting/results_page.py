@@ -34,7 +34,7 @@ from pathlib import Path
 import yaml
 from omegaconf import OmegaConf
 
-from torchrl_saev.pretraining import published
+import torchrl_saev.pretraining.published as published
 from torchrl_saev.reporting.published_networks import (
     PRETRAINED,
     STEP0_STEPS,
