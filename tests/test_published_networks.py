@@ -50,7 +50,7 @@ def finished_pretraining(run_dir: Path, *, update: int = 50, space: ReturnSpace 
         "update": update,
         "rng": torch.get_rng_state(),
         "logger": None,
-        "config": {"game": "Pong"},
+        "config": {"game": "Pong", "pretrain": {"label": "[SL+V+AE]"}},
         "key": KEY,
         "game": PONG,
         "num_actions": 6,
@@ -237,3 +237,15 @@ def test_a_pretraining_csv_of_an_older_header_gains_the_new_columns(tmp_path):
     assert lines[0] == ",".join(results_page.PRETRAIN_HEADER)
     assert lines[1] == "MsPacman,[SL],50000" + "," * (len(results_page.PRETRAIN_HEADER) - 3)
     assert lines[2] == ",".join(["x"] * len(results_page.PRETRAIN_HEADER))
+
+
+def test_the_publish_command_takes_the_record_from_its_options(tmp_path, capsys):
+    finished_pretraining(tmp_path / "run")
+    argv = ["publish", str(tmp_path / "run"), "--name", "Pong_x_s0", "--into", str(tmp_path)]
+    given = ["--command", "python -m torchrl_saev.pretrain", "--commit", "abc", "--machine", "m"]
+    assert results_page.main([*argv, *given, "--test-steps", "5"]) == 0
+    entry = published.read_manifest(tmp_path / "pretrained")["Pong_x_s0"]
+    assert (entry["command"], entry["commit"], entry["machine"]) == (given[1], "abc", "m")
+    assert entry["step0_test"] == "5 agent steps, 1 env, seed 10000"
+    assert entry["step0_games"] == 0  # no Pong game ends in 5 steps: the running score
+    assert "Pong_x_s0:" in capsys.readouterr().out

@@ -334,7 +334,7 @@ def tables(results: Path) -> str:
 
 def main(argv: Sequence[str] | None = None) -> int:
     parser = argparse.ArgumentParser(prog="python -m torchrl_saev.reporting.results_page")
-    commands = parser.add_subparsers(dest="command", required=True)
+    commands = parser.add_subparsers(dest="action", required=True)
     collect = commands.add_parser("collect", help="copy runs' small files into <into>/runs")
     collect.add_argument("paths", nargs="+", type=Path)
     collect.add_argument("--into", type=Path, required=True)
@@ -358,17 +358,17 @@ def main(argv: Sequence[str] | None = None) -> int:
     show = commands.add_parser("tables", help="print the page's tables")
     show.add_argument("results", type=Path)
     args = parser.parse_args(argv)
-    if args.command == "collect":
+    if args.action == "collect":
         for path in args.paths:
             for run in RunDir.find(path):
                 print(collect_run(run, args.into))
-    elif args.command == "demos":
+    elif args.action == "demos":
         for game in args.game:
             _append_csv(args.into / "demos.csv", DEMOS_HEADER, demos_row(args.root, game))
-    elif args.command == "pretrain":
+    elif args.action == "pretrain":
         row = pretrain_row(args.run_dir, args.wall_time, args.network, args.beside)
         _append_csv(args.into / "pretrain.csv", PRETRAIN_HEADER, row)
-    elif args.command == "publish":
+    elif args.action == "publish":
         given = {k: getattr(args, k) for k in ("command", "commit", "machine")}
         made = {
             "accuracy": pretrain_row(args.run_dir)["accuracy"],

@@ -1,0 +1,23 @@
+MsPacman_sl_v_ae_s0:
+  file: MsPacman_sl_v_ae_s0.pt
+  game: MsPacman
+  variant: '[SL+V+AE]'
+  pretraining: sl_v_ae
+  updates: 50000
+  cache_key: e52c4fd2bec76a43
+  return_space:
+    gamma: 0.99
+    transformed: true
+    clip_rewards: false
+    reward_shift: 0.0
+  wall_time_s: 7950
+  accuracy: 0.9313
+  command: python -m torchrl_saev.pretrain game=MsPacman +method=sl_v_ae_all seed=0
+    demos.root=/work/shared/atari_human_demo demos.download=false run_dir=/work/runs_pre/MsPacman_sl_v_ae_s0
+  commit: 120fea66a1a959b3b7add59a691c7078e55dc48b
+  machine: 2 cores, AMD EPYC
+  size_bytes: 16201983
+  sha256: 936a1c91812e132ba8ae7aac4b5f98bfa73bf79116233e6d0f58bb2eaf71053a
+  step0_score: 664.5
+  step0_games: 38
+  step0_test: 25,000 agent steps, 1 env, seed 10000
