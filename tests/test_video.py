@@ -10,6 +10,7 @@ import pytest
 import torch
 from omegaconf import OmegaConf
 
+import torchrl_saev.pretraining.published as published
 from torchrl_saev import game_video
 from torchrl_saev.checkpoint import CheckpointError, save_checkpoint
 from torchrl_saev.checkpoint_network import load_checkpoint_network
@@ -248,7 +249,8 @@ def test_the_play_command_reports_a_missing_checkpoint_in_one_line(tmp_path):
     )
     assert proc.returncode == 2
     assert proc.stderr.strip() == (
-        f"play: error: {tmp_path / 'nothing'}: no such checkpoint file or run directory"
+        f"play: error: {tmp_path / 'nothing'}: no run directory, "
+        + published.missing_message(tmp_path / "nothing")
     )
 
 
