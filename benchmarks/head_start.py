@@ -31,8 +31,8 @@ import subprocess
 import sys
 from pathlib import Path
 
+from torchrl_saev.artefacts.run_dir import RunDir
 from torchrl_saev.reporting.training_log import training_scalars
-from torchrl_saev.run_dir import RunDir
 
 
 def variants(window: int, kl_coeff: float, kl_decay: int) -> dict[str, list[str]]:

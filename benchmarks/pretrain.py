@@ -38,7 +38,7 @@ from hydra import compose, initialize_config_dir
 from torchrl.envs.utils import ExplorationType, set_exploration_type
 
 from torchrl_saev import pretraining as pt
-from torchrl_saev.checkpoint import load_checkpoint
+from torchrl_saev.artefacts.checkpoint import load_checkpoint
 from torchrl_saev.data import AtariHumanDemos
 from torchrl_saev.envs import make_atari_env
 from torchrl_saev.models import make_a3c_modules

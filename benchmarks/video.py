@@ -22,8 +22,8 @@ from pathlib import Path
 
 import torch
 
-from torchrl_saev.checkpoint_network import load_checkpoint_network
-from torchrl_saev.game_video import GameVideo
+from torchrl_saev.artefacts.game_video import GameVideo
+from torchrl_saev.cli.checkpoint_network import load_checkpoint_network
 from torchrl_saev.training.testing_score import GymTestingPlayer
 
 

@@ -40,7 +40,7 @@ optim:
   kind: tf                  # tf: the authors' tf.train.RMSPropOptimizer; torch: torch.optim.RMSprop (earlier versions)
   lr: 7.0e-4
   alpha: 0.99               # RMSProp decay
-  eps: ${saev.per_game:${game},optim.eps,1.0e-5}  # 1e-5, Pong's 1e-4 (torchrl_saev/game_settings.py)
+  eps: ${saev.per_game:${game},optim.eps,1.0e-5}  # 1e-5, Pong's 1e-4 (torchrl_saev/settings/per_game.py)
   momentum: 0.0
   max_grad_norm: 0.5
   anneal_lr: true           # linearly to 0 over anneal_steps

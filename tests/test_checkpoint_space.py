@@ -9,7 +9,7 @@ from collections import namedtuple
 import pytest
 import torch
 
-from torchrl_saev.checkpoint import load_checkpoint, save_checkpoint
+from torchrl_saev.artefacts.checkpoint import load_checkpoint, save_checkpoint
 
 # the message torch's zip writer gives when the disk fills up under it
 TORCH_FULL = "[enforce fail at inline_container.cc:672] . unexpected pos 4160 vs 4054"

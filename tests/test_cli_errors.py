@@ -10,9 +10,9 @@ import sys
 
 import pytest
 
-from torchrl_saev.cli_errors import USER_ERRORS, report_error
+from torchrl_saev.cli.errors import USER_ERRORS, report_error
 from torchrl_saev.data.download import DownloadError
-from torchrl_saev.settings import SettingsError
+from torchrl_saev.settings.checks import SettingsError
 
 # an HTTP(S) proxy on a closed port: every download fails at once, online or not
 OFFLINE = {"https_proxy": "http://127.0.0.1:9", "http_proxy": "http://127.0.0.1:9"}

@@ -14,7 +14,7 @@ from pathlib import Path
 import psutil
 import pytest
 
-from torchrl_saev import launchers
+from torchrl_saev.cli import launchers
 from torchrl_saev.reporting.status import sweep_status
 
 REPO = Path(__file__).resolve().parents[1]
@@ -37,7 +37,7 @@ def test_the_train_command_stops_with_that_message(tmp_path):
     env = dict(os.environ, PYTHONPATH=str(REPO))
     # a module that is not installed stands in for the plugin
     code = (
-        "import runpy, sys; from torchrl_saev import launchers; "
+        "import runpy, sys; from torchrl_saev.cli import launchers; "
         "launchers.LAUNCHERS['ray'] = ('hydra_plugins.not_installed_launcher', 'ray'); "
         "sys.argv = ['train', '-m', 'hydra/launcher=ray']; "
         "runpy.run_module('torchrl_saev.train', run_name='__main__')"

@@ -8,10 +8,10 @@ import pytest
 from hydra import compose, initialize_config_dir
 from omegaconf import DictConfig, OmegaConf
 
+from torchrl_saev.artefacts.run_dir import RunDir
 from torchrl_saev.data import demo_episodes
 from torchrl_saev.envs.games import UnknownGameError, resolve_game
 from torchrl_saev.pretrain import pretrain_job
-from torchrl_saev.run_dir import RunDir
 from torchrl_saev.train import CONF_DIR, resume_train_config
 
 PONG, MSPACMAN = [1, 2, 3, 4, 5, 6], [1, 2, 3, 4, 5, 6, 7, 8]

@@ -17,11 +17,11 @@ from torchrl.modules import ProbabilisticActor
 
 from torchrl_saev.objectives import TransferKLLoss
 from torchrl_saev.optim import RMSpropTF
+from torchrl_saev.settings.typed import from_mapping
 from torchrl_saev.train import CONF_DIR
 from torchrl_saev.training.config import HeadStartConfig
 from torchrl_saev.training.head_start_schedule import HeadStartSchedule, kl_coeff_at, lr_scale_at
 from torchrl_saev.training.shared_parameters import SharedParameters
-from torchrl_saev.typed_config import from_mapping
 
 
 def np_kl(reference_logits: np.ndarray, logits: np.ndarray) -> float:

@@ -9,7 +9,7 @@ import sys
 import pytest
 import torch
 
-from torchrl_saev.checkpoint import load_checkpoint
+from torchrl_saev.artefacts.checkpoint import load_checkpoint
 
 
 @pytest.mark.slow

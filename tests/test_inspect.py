@@ -16,8 +16,9 @@ import torch.nn.functional as F
 from PIL import Image
 
 from torchrl_saev import inspect as inspect_cli
-from torchrl_saev.checkpoint import CheckpointError, save_checkpoint
-from torchrl_saev.checkpoint_network import CheckpointNetwork
+from torchrl_saev.artefacts.checkpoint import CheckpointError, save_checkpoint
+from torchrl_saev.artefacts.run_dir import RunDir
+from torchrl_saev.cli.checkpoint_network import CheckpointNetwork
 from torchrl_saev.data import AtariHumanDemos
 from torchrl_saev.envs.games import minimal_action_set
 from torchrl_saev.inspect import demo_state_rows, load_network
@@ -32,7 +33,6 @@ from torchrl_saev.reporting.saliency import (
     plot_saliency_grid,
     saliency_maps,
 )
-from torchrl_saev.run_dir import RunDir
 from torchrl_saev.training.config import EnvConfig
 
 PONG_ACTIONS = len(minimal_action_set("Pong"))

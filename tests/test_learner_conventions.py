@@ -11,9 +11,10 @@ from cartpole import cartpole_parts
 from tensordict import TensorDict
 from torch import nn
 
-from torchrl_saev.checkpoint import load_checkpoint
+from torchrl_saev.artefacts.checkpoint import load_checkpoint
+from torchrl_saev.artefacts.run_dir import RunDir
 from torchrl_saev.return_space import ReturnSpace
-from torchrl_saev.run_dir import RunDir
+from torchrl_saev.settings.typed import ConfigError, from_mapping
 from torchrl_saev.training import background_testing as bt
 from torchrl_saev.training.a3c_learner import A3CLearner
 from torchrl_saev.training.config import OptimConfig, SILConfig, TrainerConfig
@@ -21,7 +22,6 @@ from torchrl_saev.training.episodes import EpisodeQueue
 from torchrl_saev.training.shared_parameters import SharedParameters
 from torchrl_saev.training.sil_learner import SILLearner
 from torchrl_saev.training.trainer import Trainer
-from torchrl_saev.typed_config import ConfigError, from_mapping
 
 
 class TwoTermLoss(nn.Module):

@@ -16,11 +16,11 @@ from hydra import compose, initialize_config_dir
 from test_resume import cartpole_trainer
 from train_runs import scores, train
 
-from torchrl_saev.cli_errors import reported_errors
+from torchrl_saev.cli.errors import reported_errors
 from torchrl_saev.loggers import LoggerSettings, logger_problems, make_logger
 from torchrl_saev.pretrain import pretrain_job
 from torchrl_saev.pretraining.loop import make_logger as make_pretrain_logger
-from torchrl_saev.settings import SettingsError, check_settings
+from torchrl_saev.settings.checks import SettingsError, check_settings
 from torchrl_saev.train import CONF_DIR
 from torchrl_saev.training import background_testing as bt
 

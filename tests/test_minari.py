@@ -270,7 +270,7 @@ def test_source_values():
 
 
 def test_without_minari_both_ways_fail_naming_the_extra(monkeypatch, capsys, synthetic, tmp_path):
-    from torchrl_saev.cli_errors import report_error
+    from torchrl_saev.cli.errors import report_error
     from torchrl_saev.pretrain import pretrain_job
     from torchrl_saev.pretraining.data import build_data
 

@@ -14,7 +14,7 @@ import torch
 from hydra import compose, initialize_config_dir
 from omegaconf import open_dict
 
-from torchrl_saev.checkpoint import CheckpointError, load_checkpoint, save_checkpoint
+from torchrl_saev.artefacts.checkpoint import CheckpointError, load_checkpoint, save_checkpoint
 from torchrl_saev.data import AtariHumanDemos
 from torchrl_saev.functional import paper_value_transform
 from torchrl_saev.models import make_a3c_modules
@@ -30,7 +30,7 @@ from torchrl_saev.pretraining.loop import (
     pretrain_info,
     update_step,
 )
-from torchrl_saev.transfer import load_pretrained
+from torchrl_saev.pretraining.transfer import load_pretrained
 
 CONF = str(Path(__file__).resolve().parent.parent / "conf")
 DEMO_ROOT = Path(os.environ.get("TORCHRL_SAEV_DEMO_ROOT", "/work/shared/atari_human_demo"))

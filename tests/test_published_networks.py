@@ -13,19 +13,19 @@ import torch
 import yaml
 from hydra import compose, initialize_config_dir
 
-from torchrl_saev.checkpoint import CheckpointError, load_checkpoint, save_checkpoint
-from torchrl_saev.checkpoint_network import checkpoint_file, load_checkpoint_network
+from torchrl_saev.artefacts.checkpoint import CheckpointError, load_checkpoint, save_checkpoint
+from torchrl_saev.artefacts.provenance import record_network, record_start
+from torchrl_saev.artefacts.run_dir import RunDir
+from torchrl_saev.cli.checkpoint_network import checkpoint_file, load_checkpoint_network
 from torchrl_saev.envs.games import resolve_game
 from torchrl_saev.models import make_a3c_modules
 from torchrl_saev.models.decoder import make_decoder
 from torchrl_saev.pretraining import published
 from torchrl_saev.pretraining.cache import given_checkpoint_problem
-from torchrl_saev.provenance import record_network, record_start
 from torchrl_saev.reporting import results_page
 from torchrl_saev.reporting.published_networks import made_by, network_cell, networks_table
 from torchrl_saev.return_space import ReturnSpace
-from torchrl_saev.run_dir import RunDir
-from torchrl_saev.settings import checkpoint_setting_problem
+from torchrl_saev.settings.checks import checkpoint_setting_problem
 
 CONF = str(Path(__file__).resolve().parent.parent / "conf")
 PONG = resolve_game("Pong")

@@ -7,7 +7,7 @@ import pytest
 import torch
 from tensordict import TensorDict
 
-from torchrl_saev.checkpoint import CheckpointError
+from torchrl_saev.artefacts.checkpoint import CheckpointError
 from torchrl_saev.envs.frames import resize_to_input
 from torchrl_saev.functional import paper_value_transform
 from torchrl_saev.replay import SILMemory, stack_offsets

@@ -11,6 +11,7 @@ from hydra import compose, initialize_config_dir
 from hydra._internal.core_plugins.basic_sweeper import BasicSweeper
 from hydra.core.override_parser.overrides_parser import OverridesParser
 
+from torchrl_saev.artefacts.run_dir import RunDir
 from torchrl_saev.report import build_report, main, parse_steps
 from torchrl_saev.reporting import (
     PAPER_FIGURES,
@@ -32,7 +33,6 @@ from torchrl_saev.reporting import (
 )
 from torchrl_saev.reporting.runs import testing_protocol as protocol_of
 from torchrl_saev.reporting.training_log import plot_training_log
-from torchrl_saev.run_dir import RunDir
 
 HEADER = "step,score,games,wall_time"
 CONF = Path(__file__).resolve().parents[1] / "conf"

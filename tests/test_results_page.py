@@ -11,8 +11,8 @@ from pathlib import Path
 import pytest
 import yaml
 
+from torchrl_saev.artefacts.run_dir import RunDir
 from torchrl_saev.reporting.results_page import collect_run, run_summary, tables
-from torchrl_saev.run_dir import RunDir
 
 ROOT = Path(__file__).resolve().parents[1]
 PAGE = ROOT / "docs" / "results.md"

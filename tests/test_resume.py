@@ -12,8 +12,8 @@ from hydra import compose, initialize_config_dir
 from omegaconf import DictConfig
 from train_runs import train
 
-from torchrl_saev.checkpoint import load_checkpoint
-from torchrl_saev.run_dir import RunDir
+from torchrl_saev.artefacts.checkpoint import load_checkpoint
+from torchrl_saev.artefacts.run_dir import RunDir
 from torchrl_saev.train import CONF_DIR, resume_train_config, trainer_config
 from torchrl_saev.training import background_testing as bt
 from torchrl_saev.training.trainer import Trainer

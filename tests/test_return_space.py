@@ -7,8 +7,8 @@ import pytest
 import torch
 
 from torchrl_saev.models import make_a3c_modules
+from torchrl_saev.pretraining.transfer import TransferError, load_pretrained, stored_return_space
 from torchrl_saev.return_space import ReturnSpace
-from torchrl_saev.transfer import TransferError, load_pretrained, stored_return_space
 
 
 def h(z):

@@ -14,13 +14,13 @@ from hydra import compose, initialize_config_dir
 from omegaconf import OmegaConf
 
 import torchrl_saev
-from torchrl_saev.checkpoint import load_checkpoint, save_checkpoint
+from torchrl_saev.artefacts.checkpoint import load_checkpoint, save_checkpoint
 from torchrl_saev.optim import RMSpropTF, rmsprop_tf
+from torchrl_saev.settings.typed import from_mapping
 from torchrl_saev.train import CONF_DIR, trainer_config
 from torchrl_saev.training.config import OptimConfig
 from torchrl_saev.training.shared_parameters import SharedParameters
 from torchrl_saev.training.trainer import Trainer
-from torchrl_saev.typed_config import from_mapping
 
 SHAPES = [(3, 4), (5,)]
 LR = 7e-4

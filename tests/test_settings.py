@@ -14,7 +14,7 @@ from hydra import compose, initialize_config_dir
 from omegaconf import DictConfig
 
 from torchrl_saev.pretrain import pretrain_job
-from torchrl_saev.settings import SettingsError, check_pretrain_settings, check_settings
+from torchrl_saev.settings.checks import SettingsError, check_pretrain_settings, check_settings
 from torchrl_saev.train import CONF_DIR
 from torchrl_saev.training.config import EvalConfig, TrainerConfig
 from torchrl_saev.training.trainer import Trainer

@@ -8,9 +8,9 @@ import time
 import pytest
 import yaml
 
+from torchrl_saev.artefacts.run_dir import RunDir
 from torchrl_saev.report import main as report_main
 from torchrl_saev.reporting.status import format_status, sweep_status
-from torchrl_saev.run_dir import RunDir
 
 
 def job(root, name, *, scores=(), speed=None, saved_ago=None, failed=False, seed=0, now=None):

@@ -16,11 +16,11 @@ from test_resume import scalar_steps
 from test_train_sil import SIL_SMOKE
 from train_runs import scores, train
 
-from torchrl_saev.checkpoint import load_checkpoint
+from torchrl_saev.artefacts.checkpoint import load_checkpoint
 from torchrl_saev.replay.sil_memory import SILMemory
 
 INTERVAL, TARGET = 400, 2000
-# every atomic write waits this long before its rename (torchrl_saev/checkpoint.py):
+# every atomic write waits this long before its rename (torchrl_saev/artefacts/checkpoint.py):
 # a window in which the temp file exists and a kill lands mid-write
 SLOW_WRITES = "1.5"
 

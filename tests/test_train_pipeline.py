@@ -11,7 +11,7 @@ import pytest
 import yaml
 from test_train_sil import logged
 
-from torchrl_saev.checkpoint import load_checkpoint
+from torchrl_saev.artefacts.checkpoint import load_checkpoint
 from torchrl_saev.pretraining import published
 
 

@@ -7,7 +7,7 @@ import csv
 import pytest
 from train_runs import scores, train
 
-from torchrl_saev.checkpoint import load_checkpoint
+from torchrl_saev.artefacts.checkpoint import load_checkpoint
 
 SIL_SMOKE = [
     "+exp=smoke",

@@ -9,9 +9,9 @@ import torch
 from tensordict import TensorDict
 from torchrl.envs import GymEnv, SerialEnv, TransformedEnv
 
-from torchrl_saev.checkpoint import remove_stale_temps
+from torchrl_saev.artefacts.checkpoint import remove_stale_temps
+from torchrl_saev.artefacts.run_dir import RunDir
 from torchrl_saev.envs.reward_shift import RewardShift
-from torchrl_saev.run_dir import RunDir
 from torchrl_saev.training.actor_index import ActorIndex
 from torchrl_saev.training.collector import actors_per_worker
 from torchrl_saev.training.config import OptimConfig

@@ -8,9 +8,9 @@ import numpy as np
 import pytest
 import torch
 
-from torchrl_saev.checkpoint import save_checkpoint
+from torchrl_saev.artefacts.checkpoint import save_checkpoint
 from torchrl_saev.models import LAYER_NAMES, make_a3c_modules
-from torchrl_saev.transfer import TransferError, load_pretrained
+from torchrl_saev.pretraining.transfer import TransferError, load_pretrained
 
 SIZE = 8  # conv1 -> 2, conv2/conv3 -> 1: a tiny network with the paper's layers
 
@@ -142,7 +142,10 @@ def test_fc2_rescaled_as_the_authors_did(value_trained, setting, rescaled, caplo
     ckpt["network"]["fc2.bias"] = torch.tensor([0.5, -2.0, 1.0])
     weight, bias = fc2_of(ckpt)
     target = make_a3c_modules(3, input_size=SIZE)
-    with caplog.at_level("INFO", logger="torchrl_saev.transfer"), warnings.catch_warnings():
+    with (
+        caplog.at_level("INFO", logger="torchrl_saev.pretraining.transfer"),
+        warnings.catch_warnings(),
+    ):
         warnings.simplefilter("ignore")  # fc3 is skipped after [SL]
         load_pretrained(target, ckpt, "all", normalize=setting)
     fc2 = target.network.fc2

@@ -11,15 +11,15 @@ import torch
 from omegaconf import OmegaConf
 
 import torchrl_saev.pretraining.published as published
-from torchrl_saev import game_video
-from torchrl_saev.checkpoint import CheckpointError, save_checkpoint
-from torchrl_saev.checkpoint_network import load_checkpoint_network
+from torchrl_saev.artefacts import game_video
+from torchrl_saev.artefacts.checkpoint import CheckpointError, save_checkpoint
+from torchrl_saev.artefacts.game_video import FPS, GameVideo, VideoLogging, read_video
+from torchrl_saev.artefacts.run_dir import RunDir
+from torchrl_saev.cli.checkpoint_network import load_checkpoint_network
 from torchrl_saev.envs.atari import make_gym_atari_env
-from torchrl_saev.game_video import FPS, GameVideo, VideoLogging, read_video
 from torchrl_saev.models import A3CNetwork
 from torchrl_saev.play import play, play_games
-from torchrl_saev.run_dir import RunDir
-from torchrl_saev.settings import video_setting_problem
+from torchrl_saev.settings.checks import video_setting_problem
 from torchrl_saev.training import background_testing
 from torchrl_saev.training.testing_score import GymTestingPlayer, play_gym_games
 

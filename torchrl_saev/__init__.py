@@ -2,7 +2,7 @@
 
 from importlib.metadata import PackageNotFoundError, version
 
-import torchrl_saev.game_settings  # noqa: F401  (registers the configs' saev.per_game resolver)
+import torchrl_saev.settings.per_game  # noqa: F401  (registers the configs' saev.per_game resolver)
 from torchrl_saev.optim import RMSpropTF
 
 __all__ = ["RMSpropTF", "__version__"]

@@ -22,7 +22,7 @@ import warnings
 from collections.abc import Sequence
 from pathlib import Path
 
-from torchrl_saev.cli_errors import run_command
+from torchrl_saev.cli.errors import run_command
 from torchrl_saev.data import (
     DEFAULT_URL,
     PAPER_EPISODES,

@@ -29,9 +29,9 @@ from pathlib import Path
 import numpy as np
 from matplotlib.figure import Figure
 
-from torchrl_saev.checkpoint import CheckpointError
-from torchrl_saev.checkpoint_network import CheckpointNetwork, load_checkpoint_network
-from torchrl_saev.cli_errors import run_command
+from torchrl_saev.artefacts.checkpoint import CheckpointError
+from torchrl_saev.cli.checkpoint_network import CheckpointNetwork, load_checkpoint_network
+from torchrl_saev.cli.errors import run_command
 from torchrl_saev.data import AtariHumanDemos
 from torchrl_saev.demos import add_loading_options, load_demos, positive_int
 from torchrl_saev.envs.games import action_meanings, minimal_action_set, resolve_game
@@ -45,7 +45,7 @@ from torchrl_saev.reporting.saliency import (
 
 def load_network(path: str | Path, game: str, label: str | None = None) -> CheckpointNetwork:
     """The network of the checkpoint or run directory ``path``
-    (:func:`~torchrl_saev.checkpoint_network.load_checkpoint_network`), which must be of
+    (:func:`~torchrl_saev.cli.checkpoint_network.load_checkpoint_network`), which must be of
     ``game``; ``label`` replaces its column label.
 
     Raises:

@@ -22,7 +22,7 @@ from typing import Any
 
 from torchrl.record.loggers import Logger, MLFlowLogger, WandbLogger, get_logger
 
-from torchrl_saev.settings_error import raise_problems
+from torchrl_saev.settings.errors import raise_problems
 from torchrl_saev.training.resume import flat_leaves
 
 log = logging.getLogger(__name__)
@@ -105,7 +105,7 @@ def make_logger(
     writing under ``log_dir``; ``state`` (the logger's ``state_dict()`` in a checkpoint)
     continues that logger. W&B and MLflow name the training's run ``logger.run_name``
     (default: the run directory's name) and the pre-training's ``<name>-pretrain``.
-    Raises :class:`~torchrl_saev.settings_error.SettingsError` for settings that cannot log."""
+    Raises :class:`~torchrl_saev.settings.errors.SettingsError` for settings that cannot log."""
     raise_problems(logger_problems(settings))
     name = settings.run_name or Path(run_dir).resolve().name
     if experiment != "train":

@@ -19,11 +19,11 @@ from pathlib import Path
 
 import torch
 
-from torchrl_saev.checkpoint_network import load_checkpoint_network
-from torchrl_saev.cli_errors import run_command
+from torchrl_saev.artefacts.game_video import GameVideo
+from torchrl_saev.cli.checkpoint_network import load_checkpoint_network
+from torchrl_saev.cli.errors import run_command
 from torchrl_saev.demos import positive_int
 from torchrl_saev.envs.atari import AtariFrames
-from torchrl_saev.game_video import GameVideo
 from torchrl_saev.training.testing_score import choose_action
 
 #: a game still going after 27,000 agent steps (108,000 frames, 30 minutes of play: the

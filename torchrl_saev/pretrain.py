@@ -24,20 +24,20 @@ import sys
 import hydra
 from omegaconf import DictConfig, OmegaConf
 
-from torchrl_saev.checkpoint import load_checkpoint
-from torchrl_saev.cli_errors import reported_errors, take_verbose_flag
+from torchrl_saev.artefacts.checkpoint import load_checkpoint
+from torchrl_saev.artefacts.provenance import record_start
+from torchrl_saev.artefacts.run_dir import RunDir
+from torchrl_saev.cli.errors import reported_errors, take_verbose_flag
 from torchrl_saev.data import demo_episodes
 from torchrl_saev.data.sources import canonical_source
 from torchrl_saev.envs.games import resolve_game
 from torchrl_saev.loggers import LoggerSettings
-from torchrl_saev.packaged_conf import CONFIG_PATH
 from torchrl_saev.pretraining import DemoSource, PretrainJob, PretrainSettings, run_pretraining
-from torchrl_saev.provenance import record_start
 from torchrl_saev.return_space import ReturnSpace
-from torchrl_saev.run_dir import RunDir
-from torchrl_saev.settings import check_pretrain_settings, run_dir_of
+from torchrl_saev.settings.checks import check_pretrain_settings, run_dir_of
+from torchrl_saev.settings.packaged_conf import CONFIG_PATH
+from torchrl_saev.settings.typed import from_mapping
 from torchrl_saev.training.resume import ResumeError
-from torchrl_saev.typed_config import from_mapping
 
 
 def return_space(cfg: DictConfig) -> ReturnSpace:

@@ -18,12 +18,12 @@ from pathlib import Path
 import hydra
 from omegaconf import DictConfig
 
-from torchrl_saev.cli_errors import reported_errors, take_verbose_flag
-from torchrl_saev.packaged_conf import CONFIG_PATH
+from torchrl_saev.cli.errors import reported_errors, take_verbose_flag
 from torchrl_saev.recording.keys import KeySource
 from torchrl_saev.recording.session import RecordingSession
 from torchrl_saev.recording.states import RecordedEpisode
 from torchrl_saev.recording.writer import MIN_STATES, DemoWriter, WrittenEpisode
+from torchrl_saev.settings.packaged_conf import CONFIG_PATH
 
 logger = logging.getLogger("torchrl_saev.record")
 

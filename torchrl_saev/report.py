@@ -20,7 +20,8 @@ from collections.abc import Sequence
 from dataclasses import dataclass
 from pathlib import Path
 
-from torchrl_saev.cli_errors import run_command
+from torchrl_saev.artefacts.run_dir import RunDir
+from torchrl_saev.cli.errors import run_command
 from torchrl_saev.reporting import (
     ReportError,
     compute_curves,
@@ -34,7 +35,6 @@ from torchrl_saev.reporting import (
 from torchrl_saev.reporting.runs import testing_protocol
 from torchrl_saev.reporting.status import format_status, sweep_status
 from torchrl_saev.reporting.training_log import plot_training_log
-from torchrl_saev.run_dir import RunDir
 
 _SUFFIXES = {"k": 1e3, "m": 1e6, "g": 1e9}
 

@@ -20,17 +20,18 @@ import torch
 from hydra.core.hydra_config import HydraConfig
 from omegaconf import DictConfig, OmegaConf, open_dict
 
-from torchrl_saev.checkpoint import load_checkpoint
-from torchrl_saev.cli_errors import reported_errors, take_verbose_flag
+from torchrl_saev.artefacts.checkpoint import load_checkpoint
+from torchrl_saev.artefacts.provenance import record_network, record_start
+from torchrl_saev.artefacts.run_dir import RunDir
+from torchrl_saev.cli.errors import reported_errors, take_verbose_flag
+from torchrl_saev.cli.launchers import launcher_problem
 from torchrl_saev.envs import resolve_game
-from torchrl_saev.launchers import launcher_problem
-from torchrl_saev.packaged_conf import CONFIG_PATH, conf_dir
 from torchrl_saev.pretrain import pretrain_job, return_space
-from torchrl_saev.provenance import record_network, record_start
 from torchrl_saev.reporting.curves import plot_run_scores
 from torchrl_saev.return_space import ReturnSpace
-from torchrl_saev.run_dir import RunDir
-from torchrl_saev.settings import check_settings
+from torchrl_saev.settings.checks import check_settings
+from torchrl_saev.settings.packaged_conf import CONFIG_PATH, conf_dir
+from torchrl_saev.settings.typed import from_mapping
 from torchrl_saev.training.atari_parts import AtariSetup
 from torchrl_saev.training.config import (
     CollectorConfig,
@@ -51,7 +52,6 @@ from torchrl_saev.training.resume import (
     record_resume,
     same_run_changes,
 )
-from torchrl_saev.typed_config import from_mapping
 
 if TYPE_CHECKING:  # the training modules load only when a run starts
     from torchrl_saev.data import AtariHumanDemos
@@ -141,7 +141,7 @@ def transfer_pretrained(cfg: DictConfig, modules, space: ReturnSpace) -> list[st
         return []
     from torchrl_saev.pretraining import run_pretraining
     from torchrl_saev.pretraining.published import network_record
-    from torchrl_saev.transfer import TransferError, load_pretrained
+    from torchrl_saev.pretraining.transfer import TransferError, load_pretrained
 
     path = run_pretraining(pretrain_job(cfg))
     checkpoint = load_checkpoint(path)
@@ -192,7 +192,7 @@ def load_demonstrations(cfg: DictConfig, sil, space: ReturnSpace) -> int:
 def run(cfg: DictConfig):
     """Builds everything from ``cfg`` and trains; returns the final :class:`TestingScore`.
 
-    Raises :class:`~torchrl_saev.settings_error.SettingsError` before any work if a setting
+    Raises :class:`~torchrl_saev.settings.errors.SettingsError` before any work if a setting
     cannot work."""
     check_settings(cfg)
     record_start(RunDir(cfg.run_dir).provenance)

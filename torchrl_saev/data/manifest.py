@@ -22,7 +22,7 @@ from collections.abc import Iterable
 from dataclasses import dataclass
 from pathlib import Path
 
-from torchrl_saev.checkpoint import atomic_write
+from torchrl_saev.artefacts.checkpoint import atomic_write
 from torchrl_saev.data.errors import DemoDataError
 from torchrl_saev.data.layout import DEMO_DB, default_root, game_dirname, game_folder
 from torchrl_saev.envs.games import resolve_game

@@ -20,14 +20,19 @@ from typing import Any
 import torch
 
 import torchrl_saev.pretraining.published as published
-from torchrl_saev.checkpoint import CheckpointError, load_checkpoint, read_failure, save_checkpoint
+from torchrl_saev.artefacts.checkpoint import (
+    CheckpointError,
+    load_checkpoint,
+    read_failure,
+    save_checkpoint,
+)
 from torchrl_saev.envs.games import minimal_action_set
 from torchrl_saev.models import make_a3c_modules
 from torchrl_saev.pretraining.claim import claim
 from torchrl_saev.pretraining.config import PretrainJob, key_digest
 from torchrl_saev.pretraining.loop import pretrain
+from torchrl_saev.pretraining.transfer import stored_return_space
 from torchrl_saev.return_space import ReturnSpace
-from torchrl_saev.transfer import stored_return_space
 
 log = logging.getLogger("torchrl_saev.pretrain")
 

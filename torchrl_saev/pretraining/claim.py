@@ -24,7 +24,7 @@ def claim(entry: Path, *, poll_s: float = 5.0) -> Iterator[None]:
     server, so jobs on several nodes see each other's claim. The operating system
     releases a lock when its process dies, so a job killed while pre-training leaves
     the entry to the next one instead of blocking it; the entry itself is only ever
-    written atomically (:func:`~torchrl_saev.checkpoint.save_checkpoint`).
+    written atomically (:func:`~torchrl_saev.artefacts.checkpoint.save_checkpoint`).
     """
     entry.parent.mkdir(parents=True, exist_ok=True)
     path = entry.with_name(entry.name + ".lock")

@@ -11,10 +11,10 @@ from dataclasses import asdict, dataclass, field
 from pathlib import Path
 from typing import Any
 
+from torchrl_saev.artefacts.run_dir import RunDir
 from torchrl_saev.loggers import LoggerSettings
 from torchrl_saev.objectives.saev import REDUCTIONS, VALUE_LOSSES
 from torchrl_saev.return_space import ReturnSpace
-from torchrl_saev.run_dir import RunDir
 
 #: Settings that do not change the trained weights, left out of the cache key.
 NOT_HASHED = (

@@ -23,7 +23,7 @@ from torchrl.record.loggers import Logger
 from tqdm import tqdm
 
 from torchrl_saev import loggers
-from torchrl_saev.checkpoint import load_checkpoint, save_checkpoint
+from torchrl_saev.artefacts.checkpoint import load_checkpoint, save_checkpoint
 from torchrl_saev.models import A3CModules, make_a3c_modules
 from torchrl_saev.models.decoder import make_decoder
 from torchrl_saev.objectives.common import total_loss

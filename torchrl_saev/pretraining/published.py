@@ -25,7 +25,12 @@ from typing import Any
 
 import yaml
 
-from torchrl_saev.checkpoint import CheckpointError, atomic_write, load_checkpoint, save_checkpoint
+from torchrl_saev.artefacts.checkpoint import (
+    CheckpointError,
+    atomic_write,
+    load_checkpoint,
+    save_checkpoint,
+)
 from torchrl_saev.pretraining.config import key_digest
 
 MANIFEST = "manifest.yaml"

@@ -35,7 +35,7 @@ from pathlib import Path
 import h5py
 import numpy as np
 
-from torchrl_saev.checkpoint import atomic_write
+from torchrl_saev.artefacts.checkpoint import atomic_write
 from torchrl_saev.data.layout import game_folder
 from torchrl_saev.envs.games import gym_id, resolve_game
 from torchrl_saev.recording.states import FRAMES_PER_STATE, RecordedEpisode

@@ -25,7 +25,7 @@ from torchrl.data import (
 )
 from torchrl.modules import ValueTransform
 
-from torchrl_saev.checkpoint import CheckpointError, atomic_write
+from torchrl_saev.artefacts.checkpoint import CheckpointError, atomic_write
 from torchrl_saev.envs.frames import resize_to_input
 from torchrl_saev.functional import transformed_episode_return
 from torchrl_saev.replay.frame_storage import (

@@ -17,6 +17,7 @@ import numpy as np
 from matplotlib.figure import Figure
 from matplotlib.ticker import FuncFormatter
 
+from torchrl_saev.artefacts.run_dir import RunDir
 from torchrl_saev.reporting.runs import (
     METHOD_ORDER,
     Run,
@@ -24,7 +25,6 @@ from torchrl_saev.reporting.runs import (
     load_run,
     method_sort_key,
 )
-from torchrl_saev.run_dir import RunDir
 
 # The paper's figures: file name -> (title, methods). A3CTB+SIL is every figure's baseline.
 PAPER_FIGURES = {

@@ -32,7 +32,7 @@ STEP0_SEED = 10_000
 def step0_score(path: str | Path, steps: int = STEP0_STEPS, seed: int = STEP0_SEED) -> TestingScore:
     """The testing score of the policy in the checkpoint at ``path``, played as a run's
     test on one env for ``steps`` agent steps."""
-    from torchrl_saev.checkpoint_network import load_checkpoint_network
+    from torchrl_saev.cli.checkpoint_network import load_checkpoint_network
 
     loaded = load_checkpoint_network(path)
     return GymTestingPlayer(loaded.testing_env(), loaded.network, seed).play(steps)
@@ -73,7 +73,7 @@ def publish_run(
 ) -> dict[str, Any]:
     """Publishes the finished pre-training of ``run_dir`` into ``<into>/pretrained`` as
     ``name`` with what ``made`` it, and records its step-0 testing score."""
-    from torchrl_saev.run_dir import RunDir
+    from torchrl_saev.artefacts.run_dir import RunDir
 
     folder = Path(into) / PRETRAINED
     entry = published.publish(RunDir(run_dir).pretrain_checkpoint, folder, name, made)

@@ -35,6 +35,7 @@ import yaml
 from omegaconf import OmegaConf
 
 import torchrl_saev.pretraining.published as published
+from torchrl_saev.artefacts.run_dir import RunDir
 from torchrl_saev.reporting.published_networks import (
     PRETRAINED,
     STEP0_STEPS,
@@ -52,7 +53,6 @@ from torchrl_saev.reporting.runs import (
     read_scores,
 )
 from torchrl_saev.reporting.training_log import training_scalars
-from torchrl_saev.run_dir import RunDir
 
 SUMMARY = "summary.yaml"
 PRETRAIN_HEADER = (
@@ -117,7 +117,7 @@ def pretrain_row(
     when its checkpoint predates the stored one); ``network``: the published network's
     short name, ``beside``: what else ran on the machine meanwhile (a pre-training's
     result does not depend on it, its wall time does)."""
-    from torchrl_saev.checkpoint import load_checkpoint
+    from torchrl_saev.artefacts.checkpoint import load_checkpoint
 
     run = RunDir(run_dir)
     state = load_checkpoint(run.pretrain_checkpoint)

@@ -18,8 +18,8 @@ from pathlib import Path
 import numpy as np
 from omegaconf import OmegaConf
 
+from torchrl_saev.artefacts.run_dir import SCORES_HEADER, RunDir
 from torchrl_saev.envs.games import UnknownGameError, resolve_game
-from torchrl_saev.run_dir import SCORES_HEADER, RunDir
 
 # The paper's order of methods (Figures 1-3); methods not listed are sorted after these.
 METHOD_ORDER = (

@@ -24,6 +24,7 @@ from pathlib import Path
 
 from omegaconf import OmegaConf
 
+from torchrl_saev.artefacts.run_dir import RunDir
 from torchrl_saev.reporting.runs import (
     ReportError,
     format_steps,
@@ -31,7 +32,6 @@ from torchrl_saev.reporting.runs import (
     read_scores,
 )
 from torchrl_saev.reporting.training_log import training_scalars
-from torchrl_saev.run_dir import RunDir
 
 #: a checkpoint may be this many testing intervals late before the job counts as stale
 STALE_MARGIN = 2.0

@@ -11,8 +11,8 @@ from matplotlib.figure import Figure
 from matplotlib.ticker import FuncFormatter
 from omegaconf import OmegaConf
 
+from torchrl_saev.artefacts.run_dir import RunDir
 from torchrl_saev.reporting.runs import format_steps, read_scalar
-from torchrl_saev.run_dir import RunDir
 
 PANELS = (
     ("train/steps_per_s", "agent steps/s"),

@@ -28,8 +28,8 @@ import torch.multiprocessing as mp
 from tensordict.nn import TensorDictModuleBase
 from torch import nn
 
-from torchrl_saev.game_video import GameVideo
-from torchrl_saev.run_dir import RunDir
+from torchrl_saev.artefacts.game_video import GameVideo
+from torchrl_saev.artefacts.run_dir import RunDir
 from torchrl_saev.training.testing_score import TestingPlayer, TestingScore
 
 

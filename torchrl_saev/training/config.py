@@ -1,7 +1,7 @@
 """The training loop's typed settings; the defaults are the paper's (Table 2).
 
 Each dataclass mirrors one group of ``conf/config.yaml`` (``torchrl_saev.train`` builds
-them with :func:`~torchrl_saev.typed_config.from_mapping`); a library user builds them
+them with :func:`~torchrl_saev.settings.typed.from_mapping`); a library user builds them
 directly, e.g. ``TrainerConfig(run_dir="runs/x", total_steps=60_000)``.
 """
 

@@ -18,8 +18,8 @@ from typing import Any
 import yaml
 from omegaconf import DictConfig, OmegaConf
 
-from torchrl_saev.checkpoint import atomic_write
-from torchrl_saev.run_dir import RunDir
+from torchrl_saev.artefacts.checkpoint import atomic_write
+from torchrl_saev.artefacts.run_dir import RunDir
 
 log = logging.getLogger("torchrl_saev.train")
 

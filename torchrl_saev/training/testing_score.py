@@ -23,7 +23,7 @@ from tensordict.nn import TensorDictModuleBase
 from torch import nn
 from torchrl.envs import EnvBase, ExplorationType, set_exploration_type
 
-from torchrl_saev.game_video import GameVideo
+from torchrl_saev.artefacts.game_video import GameVideo
 
 
 @dataclass

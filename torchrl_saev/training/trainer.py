@@ -19,13 +19,13 @@ from torchrl.record.loggers import Logger
 from torchrl.record.loggers.tensorboard import TensorboardLogger
 from tqdm import tqdm
 
-from torchrl_saev.checkpoint import load_checkpoint, remove_stale_temps, save_checkpoint
-from torchrl_saev.game_video import VideoLogging, takes_videos
+from torchrl_saev.artefacts.checkpoint import load_checkpoint, remove_stale_temps, save_checkpoint
+from torchrl_saev.artefacts.game_video import VideoLogging, takes_videos
+from torchrl_saev.artefacts.run_dir import RunDir
 from torchrl_saev.loggers import log_hparams, make_logger
 from torchrl_saev.return_space import ReturnSpace
-from torchrl_saev.run_dir import RunDir
-from torchrl_saev.settings import loop_problems
-from torchrl_saev.settings_error import raise_problems
+from torchrl_saev.settings.checks import loop_problems
+from torchrl_saev.settings.errors import raise_problems
 from torchrl_saev.training.a3c_learner import A3CLearner
 from torchrl_saev.training.background_testing import TestRequest, TestResult, make_testing
 from torchrl_saev.training.collector import EnvMaker, make_collector

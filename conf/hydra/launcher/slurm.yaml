@@ -8,7 +8,7 @@ defaults:
   - submitit_slurm
 
 partition: null
-timeout_min: 2880          # 48 h: one 50M-step run on 8 CPU cores (README, expected wall time)
+timeout_min: 2880          # 48 h: one 50M-step run on 8 CPU cores (docs/reproducing.md, expected wall time)
 cpus_per_task: 8           # the learner, the actor workers and the testing process
 gpus_per_node: 0           # 1 with device=cuda
 mem_gb: 32                 # 10^6 SIL transitions take 8 GB (benchmarks/README.md)

@@ -25,7 +25,7 @@ from typing import Any
 
 from omegaconf import OmegaConf
 
-from torchrl_saev.checkpoint import atomic_write
+from torchrl_saev.artefacts.checkpoint import atomic_write
 
 SCORES_HEADER = ("step", "score", "games", "wall_time")
 
@@ -110,7 +110,7 @@ class RunDir:
 
     @property
     def provenance(self) -> Path:
-        """``provenance.yaml``: one entry per start (:mod:`torchrl_saev.provenance`)."""
+        """``provenance.yaml``: one entry per start (:mod:`torchrl_saev.artefacts.provenance`)."""
         return self.path / "provenance.yaml"
 
     def record_failure(self, text: str) -> None:

@@ -28,7 +28,7 @@ from typing import Any
 
 import torch
 
-from torchrl_saev.checkpoint import load_checkpoint
+from torchrl_saev.artefacts.checkpoint import load_checkpoint
 from torchrl_saev.models import TRUNK_LAYERS, A3CModules, A3CNetwork
 from torchrl_saev.return_space import ReturnSpace
 

@@ -19,18 +19,18 @@ import os
 import sys
 from collections.abc import Callable, Iterator
 
-from torchrl_saev.checkpoint import CheckpointError
+from torchrl_saev.artefacts.checkpoint import CheckpointError
+from torchrl_saev.artefacts.game_video import VideoUnavailable
 from torchrl_saev.data.cache import CacheError
 from torchrl_saev.data.download import DownloadError
 from torchrl_saev.data.errors import DemoDataError
 from torchrl_saev.envs.games import UnknownGameError
-from torchrl_saev.game_video import VideoUnavailable
+from torchrl_saev.pretraining.transfer import TransferError
 from torchrl_saev.reporting.runs import ReportError
 from torchrl_saev.return_space import ReturnSpaceError
-from torchrl_saev.settings_error import SettingsError
+from torchrl_saev.settings.errors import SettingsError
+from torchrl_saev.settings.typed import ConfigError
 from torchrl_saev.training.resume import ResumeError
-from torchrl_saev.transfer import TransferError
-from torchrl_saev.typed_config import ConfigError
 
 #: the library's own errors, each with what the user can do about it when the message
 #: does not already say

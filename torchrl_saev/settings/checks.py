@@ -20,20 +20,20 @@ import torch
 from omegaconf import DictConfig, OmegaConf
 
 import torchrl_saev.pretraining.published as published
+from torchrl_saev.artefacts.game_video import video_problem
 from torchrl_saev.data.selection import demo_episodes
 from torchrl_saev.envs.games import UnknownGameError, resolve_game
-from torchrl_saev.game_video import video_problem
 from torchrl_saev.loggers import LoggerSettings, logger_problems
 from torchrl_saev.pretraining.cache import given_checkpoint_problem
 from torchrl_saev.pretraining.config import settings_problems
+from torchrl_saev.pretraining.transfer import NORMALIZE_FC2, TRANSFER_LAYERS
 from torchrl_saev.return_space import ReturnSpace
-from torchrl_saev.settings_error import SettingsError as SettingsError  # public here too
-from torchrl_saev.settings_error import raise_problems
+from torchrl_saev.settings.errors import SettingsError as SettingsError  # public here too
+from torchrl_saev.settings.errors import raise_problems
+from torchrl_saev.settings.typed import from_mapping
 from torchrl_saev.training.collector import actors_per_worker
 from torchrl_saev.training.optim import OPTIMIZERS
 from torchrl_saev.training.sil_learner import SIL_MODES
-from torchrl_saev.transfer import NORMALIZE_FC2, TRANSFER_LAYERS
-from torchrl_saev.typed_config import from_mapping
 
 PRETRAIN_OPTIONS = ("sl", "sl_v", "sl_v_ae", "ae")
 

@@ -17,12 +17,12 @@ from typing import Any
 
 import yaml
 
-from torchrl_saev.checkpoint import atomic_write
+from torchrl_saev.artefacts.checkpoint import atomic_write
 
 
 def _git(*args: str) -> str | None:
     # the package's own checkout, if it runs from one (not the caller's working directory)
-    root = Path(__file__).resolve().parent.parent
+    root = Path(__file__).resolve().parents[2]
     try:
         out = subprocess.run(
             ["git", "-C", str(root), *args], capture_output=True, text=True, timeout=10

@@ -1,4 +1,4 @@
-"""The README's example of h in TorchRL's own losses runs as written and trains in h-space."""
+"""docs/torchrl_losses.md's example of h in TorchRL's own losses runs and trains in h-space."""
 
 from __future__ import annotations
 
@@ -9,15 +9,15 @@ import torch
 
 from torchrl_saev.objectives import TransformedBellmanEstimator
 
-README = Path(__file__).resolve().parents[1] / "README.md"
+PAGE = Path(__file__).resolve().parents[1] / "docs" / "torchrl_losses.md"
 
 
 def test_readme_ppo_sil_example_runs_with_h_targets():
-    blocks = re.findall(r"```python\n(.*?)```", README.read_text(), flags=re.S)
+    blocks = re.findall(r"```python\n(.*?)```", PAGE.read_text(), flags=re.S)
     (example,) = [b for b in blocks if "ClipPPOLoss" in b]
     torch.manual_seed(0)
     scope: dict = {}
-    exec(compile(example, str(README), "exec"), scope)
+    exec(compile(example, str(PAGE), "exec"), scope)
     batch, h = scope["batch"], scope["h"]
     assert all(v.isfinite() for out in scope["losses"] for v in out.values())
     # the estimator wrote PPO's targets in h-space: bounded by h of the largest

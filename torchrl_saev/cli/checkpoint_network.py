@@ -17,12 +17,12 @@ from pathlib import Path
 from typing import Any
 
 import torchrl_saev.pretraining.published as published
-from torchrl_saev.checkpoint import CheckpointError, load_checkpoint
+from torchrl_saev.artefacts.checkpoint import CheckpointError, load_checkpoint
+from torchrl_saev.artefacts.run_dir import RunDir
 from torchrl_saev.envs.atari import AtariFrames
 from torchrl_saev.envs.games import resolve_game
 from torchrl_saev.models import A3CNetwork
 from torchrl_saev.reporting.runs import format_steps
-from torchrl_saev.run_dir import RunDir
 from torchrl_saev.training.atari_parts import AtariEnvMaker
 from torchrl_saev.training.config import EnvConfig
 

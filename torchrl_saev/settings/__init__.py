@@ -1,0 +1,8 @@
+"""The commands' settings: checked before any work (``checks``), reported in one
+:class:`SettingsError` (``errors``), turned into the library's typed objects (``typed``),
+the per-game values of the configs (``per_game``) and where the configs are
+(``packaged_conf``)."""
+
+from torchrl_saev.settings.errors import SettingsError
+
+__all__ = ["SettingsError"]
