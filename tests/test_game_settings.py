@@ -12,7 +12,7 @@ from torchrl_saev.artefacts.run_dir import RunDir
 from torchrl_saev.data import demo_episodes
 from torchrl_saev.envs.games import UnknownGameError, resolve_game
 from torchrl_saev.pretrain import pretrain_job
-from torchrl_saev.train import CONF_DIR, resume_train_config
+from torchrl_saev.train import CONF_DIR, resume_train_config, trainer_config
 
 PONG, MSPACMAN = [1, 2, 3, 4, 5, 6], [1, 2, 3, 4, 5, 6, 7, 8]
 
@@ -51,7 +51,7 @@ def test_the_stored_config_shows_the_values_used(tmp_path):
     cfg = config("game=pong")
     OmegaConf.resolve(copy.deepcopy(cfg))  # as `--cfg job --resolve` does: a list must fit a node
     run = RunDir(tmp_path / "run")
-    run.write_config(cfg)
+    run.write_config(trainer_config(cfg).config)  # what the trainer stores
     text = run.config.read_text()
     assert "${" not in text
     stored = OmegaConf.load(run.config)

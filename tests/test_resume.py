@@ -9,7 +9,7 @@ import pytest
 import yaml
 from cartpole import cartpole_parts
 from hydra import compose, initialize_config_dir
-from omegaconf import DictConfig
+from omegaconf import DictConfig, OmegaConf
 from train_runs import train
 
 from torchrl_saev.artefacts.checkpoint import load_checkpoint
@@ -31,7 +31,7 @@ def config(*overrides: str) -> DictConfig:
 
 def stored_run(path, *overrides: str) -> RunDir:
     run = RunDir(path)
-    run.write_config(config(f"run_dir={path}", *overrides))
+    run.write_config(OmegaConf.to_container(config(f"run_dir={path}", *overrides), resolve=True))
     return run
 
 

@@ -79,10 +79,10 @@ def resume_train_config(cfg: DictConfig, overrides: list[str]) -> DictConfig:
     define the run are refused (:class:`ResumeError`); the others are recorded in
     ``resume_history.yaml``. Paths inside the stored run directory are moved into
     ``cfg.resume``, so that a copied run writes into its own ``logs/``."""
-    stored_path = RunDir(cfg.resume).config
-    if not stored_path.is_file():
-        raise ResumeError(f"resume={cfg.resume}: {stored_path} does not exist")
-    stored = rebase_run_paths(OmegaConf.load(stored_path), str(cfg.resume))
+    run = RunDir(cfg.resume)
+    if not run.config.is_file():
+        raise ResumeError(f"resume={cfg.resume}: {run.config} does not exist")
+    stored = OmegaConf.create(rebase_run_paths(run.read_config(), str(cfg.resume)))
     plain = [o.lstrip("+") for o in overrides if "=" in o and not o.startswith(("~", "resume="))]
     leaves = [o for o in plain if _is_leaf(stored, o.split("=", 1)[0])]
     for ignored in sorted(set(plain) - set(leaves)):
@@ -91,9 +91,15 @@ def resume_train_config(cfg: DictConfig, overrides: list[str]) -> DictConfig:
     with open_dict(merged):
         merged.resume = cfg.resume
         merged.run_dir = str(cfg.resume)
-    changes = same_run_changes(flat_leaves(stored), flat_leaves(merged), str(cfg.resume), "stored")
+    changes = same_run_changes(
+        flat_leaves(_plain(stored)), flat_leaves(_plain(merged)), str(cfg.resume), "stored"
+    )
     record_resume(cfg.resume, changes)
     return merged
+
+
+def _plain(cfg: DictConfig) -> dict:
+    return OmegaConf.to_container(cfg, resolve=True)
 
 
 def _group(cfg: DictConfig, cls, key: str):

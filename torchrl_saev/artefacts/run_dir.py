@@ -23,11 +23,26 @@ from collections.abc import Iterator, Mapping
 from pathlib import Path
 from typing import Any
 
-from omegaconf import OmegaConf
+import yaml
 
 from torchrl_saev.artefacts.checkpoint import atomic_write
 
 SCORES_HEADER = ("step", "score", "games", "wall_time")
+
+
+class ConfigFileError(ValueError):
+    """A run's ``config.yaml`` that cannot be read as a mapping of settings."""
+
+
+def setting(config: Mapping[str, Any], key: str, default: Any = None) -> Any:
+    """The value of the dotted ``key`` (``"algo.sil.enabled"``) in the nested ``config``,
+    ``default`` where a part of the path is absent or the value is null."""
+    node: Any = config
+    for part in key.split("."):
+        if not isinstance(node, Mapping) or part not in node:
+            return default
+        node = node[part]
+    return default if node is None else node
 
 
 class RunDir:
@@ -131,9 +146,25 @@ class RunDir:
                 yield run
 
     def write_config(self, config: Mapping[str, Any]) -> None:
-        """Writes the resolved ``config`` (a mapping or ``DictConfig``) to ``config.yaml``."""
-        text = OmegaConf.to_yaml(OmegaConf.create(config), resolve=True).encode()
+        """Writes ``config``, resolved plain data (the commands convert Hydra's config
+        once), to ``config.yaml``: the one writer of the file :meth:`read_config` reads."""
+        text = yaml.safe_dump(dict(config), sort_keys=False, allow_unicode=True).encode()
         atomic_write(self.config, lambda f: f.write(text))
+
+    def read_config(self) -> dict[str, Any]:
+        """``config.yaml`` as plain data; :class:`ConfigFileError` naming the file when it
+        is missing, not YAML or not a mapping."""
+        try:
+            config = yaml.safe_load(self.config.read_text())
+        except FileNotFoundError as err:
+            raise ConfigFileError(f"{self.config} does not exist") from err
+        except (yaml.YAMLError, UnicodeDecodeError, ValueError) as err:
+            raise ConfigFileError(f"{self.config}: cannot parse YAML ({err})") from err
+        if not isinstance(config, dict):
+            raise ConfigFileError(
+                f"{self.config}: expected a mapping of settings, got {type(config).__name__}"
+            )
+        return config
 
     def append_score(self, step: int, score: float, games: int, wall_time: float) -> None:
         new = not self.scores.exists()

@@ -32,10 +32,9 @@ from collections.abc import Iterable, Sequence
 from pathlib import Path
 
 import yaml
-from omegaconf import OmegaConf
 
 import torchrl_saev.pretraining.published as published
-from torchrl_saev.artefacts.run_dir import RunDir
+from torchrl_saev.artefacts.run_dir import RunDir, setting
 from torchrl_saev.reporting.published_networks import (
     PRETRAINED,
     STEP0_STEPS,
@@ -51,6 +50,7 @@ from torchrl_saev.reporting.runs import (
     read_config,
     read_scalar,
     read_scores,
+    run_config,
 )
 from torchrl_saev.reporting.training_log import training_scalars
 
@@ -203,9 +203,9 @@ class PublishedRun:
         self.summary = yaml.safe_load(summary.read_text()) if summary.is_file() else {}
         prov = yaml.safe_load(run.provenance.read_text()) if run.provenance.is_file() else None
         self.starts = prov or []
-        config = OmegaConf.load(run.config)
-        self.testing = (int(config.eval.steps), int(config.eval.num_envs))
-        self.pretrained = OmegaConf.select(config, "pretrain.name", default="none") != "none"
+        config = run_config(run)
+        self.testing = (int(setting(config, "eval.steps")), int(setting(config, "eval.num_envs")))
+        self.pretrained = setting(config, "pretrain.name", default="none") != "none"
 
 
 def published_runs(results: Path) -> list[PublishedRun]:

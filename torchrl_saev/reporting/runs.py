@@ -11,14 +11,14 @@ import csv
 import io
 import math
 import warnings
-from collections.abc import Iterable
+from collections.abc import Iterable, Mapping
 from dataclasses import dataclass
 from pathlib import Path
+from typing import Any
 
 import numpy as np
-from omegaconf import OmegaConf
 
-from torchrl_saev.artefacts.run_dir import SCORES_HEADER, RunDir
+from torchrl_saev.artefacts.run_dir import SCORES_HEADER, ConfigFileError, RunDir, setting
 from torchrl_saev.envs.games import UnknownGameError, resolve_game
 
 # The paper's order of methods (Figures 1-3); methods not listed are sorted after these.
@@ -122,19 +122,24 @@ def _canonical_game(name: str) -> str:
         return name
 
 
-def _select(config, key: str, path: Path, *, required: bool = True):
-    value = OmegaConf.select(config, key, default=None)
+def _select(config: Mapping[str, Any], key: str, path: Path, *, required: bool = True):
+    value = setting(config, key)
     if required and value is None:
         raise ReportError(f"{path}: missing key {key!r}")
     return value
 
 
-def read_config(path: Path) -> tuple[str, int, str]:
-    """``(game, seed, method label)`` from a run's ``config.yaml``."""
+def run_config(run: RunDir) -> dict[str, Any]:
+    """The run's ``config.yaml``; a :class:`ReportError` naming it when it is broken."""
     try:
-        config = OmegaConf.load(path)
-    except Exception as err:  # yaml and OmegaConf raise many types for a broken file
-        raise ReportError(f"{path}: cannot parse YAML ({err})") from err
+        return run.read_config()
+    except ConfigFileError as err:
+        raise ReportError(str(err)) from err
+
+
+def read_config(path: Path) -> tuple[str, int, str]:
+    """``(game, seed, method label)`` from a run's ``config.yaml`` at ``path``."""
+    config = run_config(RunDir(path.parent))
     game = _canonical_game(str(_select(config, "game", path)))
     seed = _select(config, "seed", path)
     if not isinstance(seed, int):
@@ -156,19 +161,19 @@ def testing_protocol(paths: Iterable[Path]) -> str:
     shorter tests give noisier scores."""
     protocols = set()
     for path in paths:
-        config = OmegaConf.load(RunDir(path).config)
-        steps = OmegaConf.select(config, "eval.steps", default=None)
-        envs = OmegaConf.select(config, "eval.num_envs", default=1)
+        config = run_config(RunDir(path))
+        steps = setting(config, "eval.steps")
+        envs = setting(config, "eval.num_envs", default=1)
         if steps is not None:
             protocols.add((int(steps), int(envs)))
     described = [f"{s:,}-step tests on {n} env{'s' if n > 1 else ''}" for s, n in sorted(protocols)]
     return "testing: " + "; ".join(described) if described else ""
 
 
-def _demos_in_memory(config) -> bool | None:
-    if not OmegaConf.select(config, "algo.sil.enabled", default=False):
+def _demos_in_memory(config: Mapping[str, Any]) -> bool | None:
+    if not setting(config, "algo.sil.enabled", default=False):
         return None
-    return bool(OmegaConf.select(config, "algo.sil.load_demos", default=False))
+    return bool(setting(config, "algo.sil.load_demos", default=False))
 
 
 def _number(text: str, path: Path, line: int, column: str) -> float:

@@ -22,14 +22,13 @@ from collections.abc import Iterable
 from dataclasses import dataclass
 from pathlib import Path
 
-from omegaconf import OmegaConf
-
-from torchrl_saev.artefacts.run_dir import RunDir
+from torchrl_saev.artefacts.run_dir import RunDir, setting
 from torchrl_saev.reporting.runs import (
     ReportError,
     format_steps,
     read_config,
     read_scores,
+    run_config,
 )
 from torchrl_saev.reporting.training_log import training_scalars
 
@@ -57,9 +56,9 @@ def job_status(run: RunDir, now: float | None = None) -> JobStatus:
     """The status of the job in ``run`` at time ``now`` (default: now)."""
     now = time.time() if now is None else now
     game, seed, method = read_config(run.config)
-    config = OmegaConf.load(run.config)
-    total = int(OmegaConf.select(config, "total_steps"))
-    interval = int(OmegaConf.select(config, "eval.interval"))
+    config = run_config(run)
+    total = int(setting(config, "total_steps"))
+    interval = int(setting(config, "eval.interval"))
     steps, scores = read_scores(run.scores) if run.scores.is_file() else ([], [])
     speeds = training_scalars(run, "train/steps_per_s")
     speed = speeds[-1] if speeds else None

@@ -9,9 +9,8 @@ from pathlib import Path
 
 from matplotlib.figure import Figure
 from matplotlib.ticker import FuncFormatter
-from omegaconf import OmegaConf
 
-from torchrl_saev.artefacts.run_dir import RunDir
+from torchrl_saev.artefacts.run_dir import RunDir, setting
 from torchrl_saev.reporting.runs import format_steps, read_scalar
 
 PANELS = (
@@ -23,9 +22,7 @@ PANELS = (
 def logger_dir(run: RunDir) -> Path:
     """The run's ``logger.dir`` when it still exists, else ``<run>/logs`` (a copied or
     moved run keeps the path it was trained with)."""
-    configured = None
-    if run.config.is_file():
-        configured = OmegaConf.select(OmegaConf.load(run.config), "logger.dir", default=None)
+    configured = setting(run.read_config(), "logger.dir") if run.config.is_file() else None
     return Path(configured) if configured and Path(configured).is_dir() else run.logs
 
 

@@ -6,14 +6,13 @@ is built, so that a typo fails in a second instead of after pre-training (up to
 ~80 minutes) and after loading the demonstrations. Each problem names the key, its
 value and what is allowed; all problems found are reported at once in one
 :class:`SettingsError`. The checks the library's own classes keep for callers that
-bypass the config (``actors_per_worker``, :class:`~torchrl_saev.training.trainer.Trainer`'s
-:func:`loop_problems`) are the same functions, not copies.
+bypass the config (``actors_per_worker``, :meth:`TrainerConfig.problems
+<torchrl_saev.training.config.TrainerConfig.problems>`) are the same functions, not copies.
 """
 
 from __future__ import annotations
 
 import tempfile
-from collections.abc import Callable
 from pathlib import Path
 
 import torch
@@ -31,7 +30,7 @@ from torchrl_saev.return_space import ReturnSpace
 from torchrl_saev.settings.errors import SettingsError as SettingsError  # public here too
 from torchrl_saev.settings.errors import raise_problems
 from torchrl_saev.settings.typed import from_mapping
-from torchrl_saev.training.collector import actors_per_worker
+from torchrl_saev.training.config import loop_problems, number_problem, positive_int_problem
 from torchrl_saev.training.optim import OPTIMIZERS
 from torchrl_saev.training.sil_learner import SIL_MODES
 
@@ -40,48 +39,6 @@ PRETRAIN_OPTIONS = ("sl", "sl_v", "sl_v_ae", "ae")
 
 def _add(problems: list[str], *found: str | None) -> None:
     problems.extend(p for p in found if p)
-
-
-def _number(
-    problems: list[str],
-    cfg: DictConfig,
-    key: str,
-    ok: Callable[[float], bool],
-    allowed: str,
-    *,
-    integer: bool = True,
-) -> bool:
-    """Appends a problem unless ``cfg.<key>`` is a number (an int if ``integer``) that
-    satisfies ``ok``; returns whether it was fine."""
-    value = OmegaConf.select(cfg, key)
-    kinds = int if integer else (int, float)
-    # bool is an int in Python, but total_steps=true is a mistake
-    if isinstance(value, bool) or not isinstance(value, kinds) or not ok(value):
-        problems.append(f"{key}={value}: {allowed}")
-        return False
-    return True
-
-
-def _positive_int(problems: list[str], cfg: DictConfig, key: str, what: str) -> bool:
-    return _number(problems, cfg, key, lambda v: v > 0, f"must be a positive integer ({what})")
-
-
-def loop_problems(cfg: DictConfig) -> list[str]:
-    """The keys the training loop itself reads: step counts, intervals, actor counts."""
-    problems: list[str] = []
-    _positive_int(problems, cfg, "total_steps", "agent steps to train")
-    # 0 would make the next testing step never move past the current one
-    _positive_int(problems, cfg, "eval.interval", "agent steps between testing scores")
-    _positive_int(problems, cfg, "eval.steps", "agent steps of play per testing score")
-    _positive_int(problems, cfg, "collector.t_max", "steps per actor segment")
-    actors = _positive_int(problems, cfg, "collector.num_actors", "A3C's actor-learners")
-    workers = _positive_int(problems, cfg, "collector.num_workers", "processes of actors")
-    if actors and workers:
-        try:
-            actors_per_worker(cfg.collector.num_actors, cfg.collector.num_workers)
-        except ValueError as err:
-            problems.append(str(err))
-    return problems
 
 
 def video_setting_problem(cfg: DictConfig) -> str | None:
@@ -205,7 +162,7 @@ def check_settings(cfg: DictConfig) -> None:
     listing every problem found.
     """
     problems = loop_problems(cfg)
-    _positive_int(problems, cfg, "eval.num_envs", "testing games played side by side")
+    _add(problems, positive_int_problem(cfg, "eval.num_envs", "testing games played side by side"))
     _add(problems, video_setting_problem(cfg))
     game = game_problem(cfg)
     _add(problems, game)
@@ -214,12 +171,18 @@ def check_settings(cfg: DictConfig) -> None:
         problems.append(f"algo.sil.mode={sil.mode}: expected {' or '.join(SIL_MODES)}")
     if cfg.optim.kind not in OPTIMIZERS:
         problems.append(f"optim.kind={cfg.optim.kind}: expected {' or '.join(OPTIMIZERS)}")
-    _number(problems, cfg, "optim.lr", lambda v: v > 0, "must be > 0", integer=False)
-    _number(problems, cfg, "optim.eps", lambda v: v > 0, "must be > 0", integer=False)
-    _number(problems, cfg, "optim.alpha", lambda v: 0 <= v < 1, "must be in [0, 1)", integer=False)
-    _number(problems, cfg, "optim.momentum", lambda v: v >= 0, "must be >= 0", integer=False)
+    _add(
+        problems,
+        number_problem(cfg, "optim.lr", lambda v: v > 0, "must be > 0", integer=False),
+        number_problem(cfg, "optim.eps", lambda v: v > 0, "must be > 0", integer=False),
+        number_problem(
+            cfg, "optim.alpha", lambda v: 0 <= v < 1, "must be in [0, 1)", integer=False
+        ),
+        number_problem(cfg, "optim.momentum", lambda v: v >= 0, "must be >= 0", integer=False),
+    )
     if OmegaConf.select(cfg, "optim.anneal_steps") is not None:
-        _positive_int(problems, cfg, "optim.anneal_steps", "agent steps to anneal lr over, or null")
+        what = "agent steps to anneal lr over, or null"
+        _add(problems, positive_int_problem(cfg, "optim.anneal_steps", what))
     if cfg.transfer.mode not in TRANSFER_LAYERS:
         problems.append(
             f"transfer.mode={cfg.transfer.mode}: expected {' or '.join(TRANSFER_LAYERS)}"

@@ -7,10 +7,59 @@ directly, e.g. ``TrainerConfig(run_dir="runs/x", total_steps=60_000)``.
 
 from __future__ import annotations
 
-from dataclasses import dataclass, field
+from collections.abc import Callable, Mapping
+from dataclasses import asdict, dataclass, field, fields
 from typing import Any
 
+from torchrl_saev.artefacts.run_dir import setting
 from torchrl_saev.loggers import LoggerSettings
+from torchrl_saev.training.collector import actors_per_worker
+
+
+def number_problem(
+    config: Mapping[str, Any],
+    key: str,
+    ok: Callable[[float], bool],
+    allowed: str,
+    *,
+    integer: bool = True,
+) -> str | None:
+    """Why ``config``'s dotted ``key`` is not a number (an int if ``integer``) that
+    satisfies ``ok``, as ``"<key>=<value>: <allowed>"``; None when it is."""
+    value = setting(config, key)
+    kinds = int if integer else (int, float)
+    # bool is an int in Python, but total_steps=true is a mistake
+    if isinstance(value, bool) or not isinstance(value, kinds) or not ok(value):
+        return f"{key}={value}: {allowed}"
+    return None
+
+
+def positive_int_problem(config: Mapping[str, Any], key: str, what: str) -> str | None:
+    return number_problem(config, key, lambda v: v > 0, f"must be a positive integer ({what})")
+
+
+def loop_problems(config: Mapping[str, Any]) -> list[str]:
+    """The keys the training loop itself reads (step counts, intervals, actor counts) in a
+    mapping shaped like ``conf/config.yaml``: the commands' composed config, or a
+    :class:`TrainerConfig`'s :meth:`~TrainerConfig.problems`."""
+    problems = [
+        positive_int_problem(config, "total_steps", "agent steps to train"),
+        # 0 would make the next testing step never move past the current one
+        positive_int_problem(config, "eval.interval", "agent steps between testing scores"),
+        positive_int_problem(config, "eval.steps", "agent steps of play per testing score"),
+        positive_int_problem(config, "collector.t_max", "steps per actor segment"),
+    ]
+    actors = positive_int_problem(config, "collector.num_actors", "A3C's actor-learners")
+    workers = positive_int_problem(config, "collector.num_workers", "processes of actors")
+    problems += [actors, workers]
+    if actors is None and workers is None:
+        try:
+            actors_per_worker(
+                setting(config, "collector.num_actors"), setting(config, "collector.num_workers")
+            )
+        except ValueError as err:
+            problems.append(str(err))
+    return [p for p in problems if p]
 
 
 @dataclass(frozen=True)
@@ -157,3 +206,12 @@ class TrainerConfig:
     optim: OptimConfig = field(default_factory=OptimConfig)
     keep_memory: bool = True
     config: dict[str, Any] = field(default_factory=dict)
+
+    def problems(self) -> list[str]:
+        """Why the loop cannot run with these settings, one line per key
+        (:func:`loop_problems`); for callers that build it without the commands' checks."""
+        return loop_problems({f.name: _plain(getattr(self, f.name)) for f in fields(self)})
+
+
+def _plain(value: Any) -> Any:
+    return asdict(value) if hasattr(value, "__dataclass_fields__") else value

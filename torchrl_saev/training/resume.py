@@ -9,6 +9,7 @@ each change is logged and appended to ``<run_dir>/resume_history.yaml``.
 
 from __future__ import annotations
 
+import copy
 import logging
 import os
 import time
@@ -16,7 +17,6 @@ from pathlib import Path
 from typing import Any
 
 import yaml
-from omegaconf import DictConfig, OmegaConf
 
 from torchrl_saev.artefacts.checkpoint import atomic_write
 from torchrl_saev.artefacts.run_dir import RunDir
@@ -63,9 +63,7 @@ def _covered(key: str, prefixes: tuple[str, ...]) -> bool:
 
 
 def flat_leaves(node: Any, prefix: str = "") -> dict[str, Any]:
-    """``{"a.b": value}`` for every leaf of a nested dict / list / DictConfig."""
-    if isinstance(node, DictConfig):
-        node = OmegaConf.to_container(node, resolve=True)
+    """``{"a.b": value}`` for every leaf of nested plain dicts (a list is a leaf)."""
     if isinstance(node, dict):
         out: dict[str, Any] = {}
         for key, value in node.items():
@@ -119,21 +117,26 @@ def _same_game(a: str, b: str) -> bool:
         return False
 
 
-def rebase_run_paths(stored: DictConfig, run_dir: str) -> DictConfig:
-    """``stored`` with the paths inside its ``run_dir`` moved into ``run_dir``: a run
-    directory copied or moved elsewhere writes its logs in its own ``logs/``."""
-    old = Path(str(stored.run_dir))
+def rebase_run_paths(stored: dict[str, Any], run_dir: str) -> dict[str, Any]:
+    """A copy of the plain config ``stored`` with the paths inside its ``run_dir`` moved
+    into ``run_dir``: a run directory copied or moved elsewhere writes its logs in its own
+    ``logs/``."""
+    old = Path(str(stored["run_dir"]))
     new = Path(run_dir)
+    rebased = copy.deepcopy(stored)
     if old == new:
-        return stored
-    moved = []
+        return rebased
     for key, value in flat_leaves(stored).items():
         if key == "run_dir" or not isinstance(value, str):
             continue
         path = Path(value)
         if path == old or old in path.parents:
-            moved.append(f"{key}={new / path.relative_to(old)}")
-    return OmegaConf.merge(stored, OmegaConf.from_dotlist(moved)) if moved else stored
+            *parents, leaf = key.split(".")
+            node = rebased
+            for part in parents:
+                node = node[part]
+            node[leaf] = str(new / path.relative_to(old))
+    return rebased
 
 
 def record_resume(run_dir: str | os.PathLike, changes: dict[str, tuple]) -> None:

@@ -4,7 +4,6 @@ from __future__ import annotations
 
 import contextlib
 import copy
-import dataclasses
 import logging
 import sys
 import time
@@ -13,7 +12,6 @@ from dataclasses import dataclass, field
 from pathlib import Path
 
 import torch
-from omegaconf import OmegaConf
 from tensordict import TensorDictBase
 from torchrl.record.loggers import Logger
 from torchrl.record.loggers.tensorboard import TensorboardLogger
@@ -24,7 +22,6 @@ from torchrl_saev.artefacts.game_video import VideoLogging, takes_videos
 from torchrl_saev.artefacts.run_dir import RunDir
 from torchrl_saev.loggers import log_hparams, make_logger
 from torchrl_saev.return_space import ReturnSpace
-from torchrl_saev.settings.checks import loop_problems
 from torchrl_saev.settings.errors import raise_problems
 from torchrl_saev.training.a3c_learner import A3CLearner
 from torchrl_saev.training.background_testing import TestRequest, TestResult, make_testing
@@ -106,7 +103,7 @@ class Trainer:
         on_scores: Callable[[RunDir], object] | None = None,
     ):
         # also here for callers that build a Trainer without torchrl_saev.train's checks
-        raise_problems(loop_problems(_loop_settings(config)))
+        raise_problems(config.problems())
         self.config = config
         self.parts = parts
         self.run_dir = RunDir(config.run_dir)
@@ -429,10 +426,3 @@ def _started_total_steps(state: dict) -> int:
     the one its run last annealed over."""
     config = state.get("config") or {}
     return int(config.get("total_steps") or state["step"] or 1)
-
-
-def _loop_settings(config: TrainerConfig):
-    """``config``'s loop settings as the config keys :func:`loop_problems` names."""
-    return OmegaConf.create(
-        {f.name: getattr(config, f.name) for f in dataclasses.fields(config) if f.name != "config"}
-    )
