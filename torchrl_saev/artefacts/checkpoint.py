@@ -6,6 +6,12 @@ leaves either the previous checkpoint or the new one, never a torn file. Loading
 uses ``torch.load(weights_only=True)``: a checkpoint holds tensors and plain
 Python values only, so a file from elsewhere cannot run code.
 
+TorchRL 0.15's ``torchrl.checkpoint`` does the same job with another format (a
+directory per checkpoint with a JSON manifest); this module keeps the one-file format so
+that every checkpoint written before keeps loading, the SIL memory beside it stays one
+memory-mapped file, and a full disk is named as such. What it adopts from TorchRL is the
+RNG state (:func:`rng_state`).
+
 Test hook: ``TORCHRL_SAEV_SLOW_WRITES=<seconds>`` makes every atomic write wait
 that long between writing its temp file and renaming it, so that a fault test can
 kill the process while a checkpoint or the SIL memory is being written.
@@ -22,6 +28,32 @@ from pathlib import Path
 from typing import Any
 
 import torch
+from torchrl.checkpoint import GlobalRNGState
+
+#: accelerators whose RNG state GlobalRNGState saves, with how to tell they are here
+_ACCELERATORS = {
+    "torch_cuda": lambda: torch.cuda.is_available(),
+    "torch_xpu": lambda: hasattr(torch, "xpu") and torch.xpu.is_available(),
+    "torch_mps": lambda: torch.backends.mps.is_available(),
+}
+
+
+def rng_state() -> dict[str, Any]:
+    """Every process-global RNG's state: Python's, NumPy's, torch's CPU generator and
+    those of initialised accelerators (TorchRL's :class:`~torchrl.checkpoint.GlobalRNGState`),
+    as plain values and tensors that ``torch.load(weights_only=True)`` reads."""
+    return GlobalRNGState().state_dict()
+
+
+def restore_rng(saved: dict[str, Any] | torch.Tensor) -> None:
+    """Puts back what :func:`rng_state` saved. A checkpoint from before it holds torch's
+    CPU generator alone (a tensor). An accelerator's state is left out where this machine
+    has none, since a run may resume on another device (GlobalRNGState would refuse it)."""
+    if isinstance(saved, torch.Tensor):
+        torch.set_rng_state(saved)
+        return
+    here = {k: v for k, v in saved.items() if k not in _ACCELERATORS or _ACCELERATORS[k]()}
+    GlobalRNGState().load_state_dict(here)
 
 
 class CheckpointError(RuntimeError):

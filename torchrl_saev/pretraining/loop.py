@@ -23,7 +23,12 @@ from torchrl.record.loggers import Logger
 from tqdm import tqdm
 
 from torchrl_saev import loggers
-from torchrl_saev.artefacts.checkpoint import load_checkpoint, save_checkpoint
+from torchrl_saev.artefacts.checkpoint import (
+    load_checkpoint,
+    restore_rng,
+    rng_state,
+    save_checkpoint,
+)
 from torchrl_saev.models import A3CModules, make_a3c_modules
 from torchrl_saev.models.decoder import make_decoder
 from torchrl_saev.objectives.common import total_loss
@@ -123,7 +128,7 @@ def checkpoint_state(
         "decoder": None if trainer.decoder is None else trainer.decoder.module.state_dict(),
         "optimizer": trainer.optimizer.state_dict(),
         "update": update,
-        "rng": torch.get_rng_state(),
+        "rng": rng_state(),
         "logger": None if logger is None else logger.state_dict(),
         "config": job.config,
         "key": job.key(),
@@ -143,7 +148,7 @@ def restore(trainer: Pretrainer, state: dict[str, Any]) -> int:
     if trainer.decoder is not None:
         trainer.decoder.module.load_state_dict(state["decoder"])
     trainer.optimizer.load_state_dict(state["optimizer"])
-    torch.set_rng_state(state["rng"])
+    restore_rng(state["rng"])
     return int(state["update"])
 
 

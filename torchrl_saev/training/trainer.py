@@ -17,7 +17,13 @@ from torchrl.record.loggers import Logger
 from torchrl.record.loggers.tensorboard import TensorboardLogger
 from tqdm import tqdm
 
-from torchrl_saev.artefacts.checkpoint import load_checkpoint, remove_stale_temps, save_checkpoint
+from torchrl_saev.artefacts.checkpoint import (
+    load_checkpoint,
+    remove_stale_temps,
+    restore_rng,
+    rng_state,
+    save_checkpoint,
+)
 from torchrl_saev.artefacts.game_video import VideoLogging, takes_videos
 from torchrl_saev.artefacts.run_dir import RunDir
 from torchrl_saev.loggers import log_hparams, make_logger
@@ -146,7 +152,7 @@ class Trainer:
             wall_time=self.wall_time(),
             config=copy.deepcopy(self.config.config),
             return_space=None if space is None else space.to_dict(),
-            rng=torch.get_rng_state(),
+            rng=rng_state(),
             logger=self.logger.state_dict() if hasattr(self.logger, "state_dict") else None,
             extra=dict(self.parts.extra_state),
         )
@@ -193,7 +199,7 @@ class Trainer:
         # checkpoints before optim.anneal_steps annealed over the total_steps they began with
         self.anneal_steps = int(state.get("anneal_steps") or _started_total_steps(state))
         self.wall_offset = float(state["wall_time"])
-        torch.set_rng_state(state["rng"])
+        restore_rng(state["rng"])
         self.parts.extra_state.update(state.get("extra", {}))
         sil = self.parts.sil
         if sil is not None and "sil" in state:
