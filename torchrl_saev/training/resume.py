@@ -5,6 +5,12 @@ A resumed run is the same run continued: the keys that decide what is learned
 space, pre-training, the seed, the optimizer kind, the actors) must be those of
 the stored run. The others (how long, where and how visibly it runs) may change;
 each change is logged and appended to ``<run_dir>/resume_history.yaml``.
+
+TorchRL 0.15's ``torchrl.checkpoint.resume_config`` merges ``key=value`` overrides over
+a saved config as ``torchrl_saev.train`` does, but it accepts any override, reads the
+config from its own checkpoint format and neither rebases a moved run's paths nor keeps
+a history: this module's refusal of run-defining changes is what keeps a resumed run the
+same run, so it stays.
 """
 
 from __future__ import annotations
