@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import dataclasses
 import math
 
 import numpy as np
@@ -170,6 +171,37 @@ def test_held_square_average_makes_plain_sgd():
     )
 
 
+def test_the_mean_square_floor_falls_from_one_to_eps_then_goes():
+    body, head, shared = shared_pair(eps=1e-4)
+    config = HeadStartConfig(square_avg_floor_steps=1000)
+    schedule = HeadStartSchedule(config, shared, head.parameters(), alpha=0.99, eps=1e-4)
+    group = shared.optimizer.param_groups[0]
+    schedule.apply(0)
+    floor = group["square_avg_floor"]
+    assert float(floor) == 1.0  # TF1's start value of the mean square: no bound yet
+    schedule.apply(500)
+    assert group["square_avg_floor"] is floor  # lowered in place: a compiled step stays
+    assert float(floor) == pytest.approx(1e-2)  # eps ** (1/2)
+    schedule.apply(999)
+    assert float(floor) == pytest.approx(1e-4**0.999)
+    schedule.apply(1000)
+    assert group["square_avg_floor"] is None
+
+    # while on, the step is lr g / sqrt(max(ms, f) + eps), on the NumPy formula
+    schedule.apply(500)
+    param = shared.params[0]
+    grad = np.array([[0.3, -0.2, 0.1], [0.05, 0.0, -0.4]], dtype=np.float32)
+    one_step = [torch.from_numpy(grad)] + [None] * (len(shared.params) - 1)
+    shared.apply_gradients(one_step)
+    shared.optimizer.state[param]["square_avg"].fill_(1e-6)  # decayed: the floor binds
+    start = param.detach().clone().numpy()
+    shared.apply_gradients(one_step)
+    ms = 0.99 * 1e-6 + 0.01 * grad.astype(np.float64) ** 2
+    assert ms.max() < 1e-2
+    expected = start - 0.1 * grad / np.sqrt(np.maximum(ms, 1e-2) + 1e-4)
+    np.testing.assert_allclose(param.detach().numpy(), expected, rtol=1e-5)
+
+
 def test_schedule_sets_each_option_at_its_steps():
     body, head, shared = shared_pair()
     kl = TransferKLLoss(linear_actor(), kl_coeff=0.4)
@@ -210,5 +242,17 @@ def test_the_paper_runs_with_every_option_off(exp, transfer):
     settings = OmegaConf.to_container(cfg.transfer, resolve=True)
     head_start = from_mapping(HeadStartConfig, settings, prefix="transfer.")
     assert head_start == HeadStartConfig()
+    # each option's off value, named here so that a new option must say what off is
+    off = dict(
+        critic_warmup=0,
+        kl_coeff=0.0,
+        kl_decay_steps=None,
+        lr_scale=1.0,
+        lr_scale_steps=0,
+        hold_square_avg_steps=0,
+        square_avg_floor_steps=0,
+    )
+    assert {f.name for f in dataclasses.fields(HeadStartConfig)} == {*off, "probe"}
+    assert {k: getattr(head_start, k) for k in off} == off
     assert head_start.probe.interval is None
     assert (cfg.optim.kind, cfg.optim.lr, cfg.loss.critic_coeff) == ("tf", 7e-4, 0.5)

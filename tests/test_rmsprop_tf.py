@@ -26,16 +26,20 @@ SHAPES = [(3, 4), (5,)]
 LR = 7e-4
 
 
-def tf_rmsprop_reference(grads, lrs, alpha, eps, momentum):
+def tf_rmsprop_reference(grads, lrs, alpha, eps, momentum, floors=None):
     """tf.train.RMSPropOptimizer (centered=False) in float64, from zero parameters:
-    ms starts at 1, eps inside the square root, momentum accumulates lr-scaled steps."""
+    ms starts at 1, eps inside the square root, momentum accumulates lr-scaled steps;
+    ``floors`` (one per step, None: none): the denominator's mean square is
+    max(ms, floor), beyond TensorFlow."""
     thetas = [np.zeros(shape) for shape in SHAPES]
     ms = [np.ones(shape) for shape in SHAPES]
     mom = [np.zeros(shape) for shape in SHAPES]
-    for step_grads, lr in zip(grads, lrs, strict=True):
+    floors = floors or [None] * len(grads)
+    for step_grads, lr, floor in zip(grads, lrs, floors, strict=True):
         for i, g in enumerate(step_grads):
             ms[i] = alpha * ms[i] + (1.0 - alpha) * g * g
-            update = lr * g / np.sqrt(ms[i] + eps)
+            seen = ms[i] if floor is None else np.maximum(ms[i], floor)
+            update = lr * g / np.sqrt(seen + eps)
             if momentum > 0:
                 mom[i] = momentum * mom[i] + update
                 thetas[i] = thetas[i] - mom[i]
@@ -55,10 +59,12 @@ def zero_params() -> list[torch.nn.Parameter]:
     return [torch.nn.Parameter(torch.zeros(shape)) for shape in SHAPES]
 
 
-def run_steps(optimizer, params, grads, lrs=None, step=None) -> None:
+def run_steps(optimizer, params, grads, lrs=None, step=None, floors=None) -> None:
     for i, step_grads in enumerate(grads):
         if lrs is not None:
             optimizer.param_groups[0]["lr"].fill_(lrs[i])
+        if floors is not None:
+            optimizer.param_groups[0]["square_avg_floor"].fill_(floors[i])
         for p, g in zip(params, step_grads, strict=True):
             p.grad = torch.as_tensor(g, dtype=torch.float32)
         (step or optimizer.step)()
@@ -140,6 +146,52 @@ def test_compiled_step_matches_eager(compile_available, momentum):
         torch.testing.assert_close(
             compiled.state[compiled_params[0]][key], eager.state[eager_params[0]][key]
         )
+
+
+FLOORS = [1.0, 0.3, 1e-2, 1e-4, 1e-5]  # eps ** (t / N) as the head-start schedule lowers it
+
+
+@pytest.mark.parametrize("momentum", [0.0, 0.9])
+def test_a_floor_under_the_mean_square_bounds_the_step(momentum):
+    # gradients of 1e-3: the mean square decays below the floors within the 5 steps
+    grads = random_grads(5, 1e-3, seed=3)
+    params = zero_params()
+    optimizer = RMSpropTF(params, lr=LR, momentum=momentum, square_avg_floor=torch.tensor(1.0))
+    run_steps(optimizer, params, grads, floors=FLOORS)
+    expected = tf_rmsprop_reference(grads, [LR] * 5, 0.99, 1e-5, momentum, FLOORS)
+    assert_matches(params, expected)
+    unfloored = tf_rmsprop_reference(grads, [LR] * 5, 0.99, 1e-5, momentum)
+    assert np.abs(expected[0]).max() < 0.5 * np.abs(unfloored[0]).max()  # it bounds it
+    # the mean square itself is TensorFlow's, as without a floor
+    ms = np.ones(SHAPES[0])
+    for step_grads in grads:
+        ms = 0.99 * ms + 0.01 * step_grads[0] ** 2
+    np.testing.assert_allclose(optimizer.state[params[0]]["square_avg"].numpy(), ms, rtol=1e-6)
+
+
+def test_the_floor_lowered_in_place_is_not_recompiled(compile_available):
+    grads = random_grads(5, 1e-3, seed=4)
+    eager_params, compiled_params = zero_params(), zero_params()
+    eager = RMSpropTF(eager_params, lr=torch.tensor(LR), square_avg_floor=torch.tensor(1.0))
+    compiled = RMSpropTF(compiled_params, lr=torch.tensor(LR), square_avg_floor=torch.tensor(1.0))
+    run_steps(eager, eager_params, grads, floors=FLOORS)
+    torch._dynamo.reset()
+    step = torch.compile(compiled.step, fullgraph=True)
+    with torch._dynamo.config.patch(error_on_recompile=True):
+        run_steps(compiled, compiled_params, grads, step=step, floors=FLOORS)
+    for p, q in zip(compiled_params, eager_params, strict=True):
+        torch.testing.assert_close(p, q)
+
+
+def test_a_state_from_before_the_floor_loads_without_one():
+    params = zero_params()
+    optimizer = RMSpropTF(params, lr=LR)
+    state = optimizer.state_dict()
+    for group in state["param_groups"]:
+        del group["square_avg_floor"]  # as saved before the option existed
+    fresh = RMSpropTF(zero_params(), lr=LR, square_avg_floor=0.5)
+    fresh.load_state_dict(state)
+    assert fresh.param_groups[0]["square_avg_floor"] is None
 
 
 @pytest.mark.parametrize("momentum", [0.0, 0.9])

@@ -81,6 +81,14 @@ def test_the_shipped_configs_pass(tmp_path):
             "pretrain.value_loss=under: expected squared or overestimate",
         ),
         (["pretrain=sl", "game=Breakout"], "demos.episodes=None: the paper has no"),
+        (
+            ["transfer.square_avg_floor_steps=-5"],
+            "transfer.square_avg_floor_steps=-5: must be a positive integer",
+        ),
+        (
+            ["transfer.square_avg_floor_steps=1000", "optim.kind=torch"],
+            "transfer.square_avg_floor_steps=1000: floors RMSpropTF's mean square",
+        ),
         (["logger.backend=neptune"], "logger.backend=neptune: expected csv, tensorboard, wandb or"),
     ],
 )

@@ -9,6 +9,9 @@ lr_scale: 1.0               # the learning rate times this for the first lr_scal
 lr_scale_steps: 0
 hold_square_avg_steps: 0    # RMSProp's mean square held at its start value 1 for these agent
                             # steps: plain SGD at lr (an ablation that tests the optimizer's part)
+square_avg_floor_steps: 0   # RMSProp's step divides by sqrt(max(ms, eps^(t/N)) + eps) for these N agent
+                            # steps: its ceiling grows from lr to lr/sqrt(2 eps) over N steps instead of
+                            # within the first ~20k, where it erases a transferred policy (optim.kind=tf)
 probe:
   interval: null            # agent steps between head-start measurements (<run_dir>/head_start.csv:
                             # entropy, KL to the start policy, demo accuracy, per-learner update

@@ -42,6 +42,12 @@ class RMSpropTF(torch.optim.Optimizer):
         alpha: the decay of the mean square (TensorFlow's ``decay``).
         eps: added to the mean square inside the square root (TensorFlow's ``epsilon``).
         momentum: TensorFlow's ``momentum``; its buffer accumulates ``lr``-scaled steps.
+        square_avg_floor: beyond TensorFlow, ``None`` (off) or a floor ``f`` under the
+            mean square in the step's denominator, ``lr g / sqrt(max(ms, f) + eps)``: the
+            step's size is at most ``lr / sqrt(f + eps)`` while the mean square itself
+            evolves as without it. A 0-dim tensor can be changed in place (``fill_``)
+            without recompiling a compiled :meth:`step`. ``transfer.square_avg_floor_steps``
+            lowers it from 1 over a run's first agent steps (the head-start schedule).
 
     The state of each parameter is ``square_avg`` (starting at ones),
     ``momentum_buffer`` (starting at zeros, only when ``momentum > 0``) and ``step``.
@@ -69,6 +75,7 @@ class RMSpropTF(torch.optim.Optimizer):
         alpha: float = 0.99,
         eps: float = 1e-5,
         momentum: float = 0.0,
+        square_avg_floor: float | Tensor | None = None,
     ):
         if isinstance(lr, Tensor) and lr.numel() != 1:
             raise ValueError(f"a tensor lr must have one element, got shape {tuple(lr.shape)}")
@@ -80,7 +87,18 @@ class RMSpropTF(torch.optim.Optimizer):
             raise ValueError(f"invalid eps: {eps}")
         if not 0.0 <= momentum:
             raise ValueError(f"invalid momentum: {momentum}")
-        super().__init__(params, dict(lr=lr, alpha=alpha, eps=eps, momentum=momentum))
+        if square_avg_floor is not None and not 0.0 <= float(square_avg_floor):
+            raise ValueError(f"invalid square_avg_floor: {float(square_avg_floor)}")
+        defaults = dict(
+            lr=lr, alpha=alpha, eps=eps, momentum=momentum, square_avg_floor=square_avg_floor
+        )
+        super().__init__(params, defaults)
+
+    def __setstate__(self, state: dict[str, Any]) -> None:
+        super().__setstate__(state)
+        for group in self.param_groups:
+            # a state saved before the option existed
+            group.setdefault("square_avg_floor", None)
 
     def _init_group(
         self,
@@ -140,6 +158,7 @@ class RMSpropTF(torch.optim.Optimizer):
                     alpha=group["alpha"],
                     eps=group["eps"],
                     momentum=group["momentum"],
+                    square_avg_floor=group["square_avg_floor"],
                 )
         return loss
 
@@ -155,6 +174,7 @@ def _multi_tensor_rmsprop_tf(
     alpha: float,
     eps: float,
     momentum: float,
+    square_avg_floor: float | Tensor | None = None,
 ) -> None:
     lists = [params, grads, square_avgs, steps]
     if momentum > 0:
@@ -166,7 +186,13 @@ def _multi_tensor_rmsprop_tf(
         torch._foreach_add_(group_steps, 1)
         torch._foreach_mul_(group_square_avgs, alpha)
         torch._foreach_addcmul_(group_square_avgs, group_grads, group_grads, value=1 - alpha)
-        denominators = torch._foreach_add(group_square_avgs, eps)
+        if square_avg_floor is None:
+            denominators = torch._foreach_add(group_square_avgs, eps)
+        else:
+            # one op per tensor: a foreach op would read a tensor floor with .item(),
+            # which torch.compile cannot trace
+            floor = torch.as_tensor(square_avg_floor, device=group_square_avgs[0].device)
+            denominators = [torch.maximum(s, floor) + eps for s in group_square_avgs]
         torch._foreach_sqrt_(denominators)
         if isinstance(lr, Tensor):
             # a tensor as a foreach op's scalar ``value`` is read with .item(), which

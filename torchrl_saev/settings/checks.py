@@ -54,6 +54,18 @@ def video_setting_problem(cfg: DictConfig) -> str | None:
     return f"eval.video=true: {missing}" if missing else None
 
 
+def square_avg_floor_problem(cfg: DictConfig) -> str | None:
+    """Why ``transfer.square_avg_floor_steps`` cannot be used, if it is set."""
+    key = "transfer.square_avg_floor_steps"
+    steps = OmegaConf.select(cfg, key, default=0)
+    if steps == 0:
+        return None
+    problem = positive_int_problem(cfg, key, "agent steps of the floor under RMSProp's mean square")
+    if problem is None and cfg.optim.kind != "tf":
+        return f"{key}={steps}: floors RMSpropTF's mean square; needs optim.kind=tf"
+    return problem
+
+
 def device_problem(key: str, value: object) -> str | None:
     """Why ``value`` (``cpu``, ``cuda``, ``cuda:<n>``, ``mps``) cannot be used here, if so."""
     try:
@@ -191,6 +203,7 @@ def check_settings(cfg: DictConfig) -> None:
         problems.append(
             f"transfer.normalize_fc2={cfg.transfer.normalize_fc2}: expected auto, true or false"
         )
+    _add(problems, square_avg_floor_problem(cfg))
     pretraining = cfg.pretrain.name != "none"
     if pretraining:
         problems += pretrain_problems(cfg)

@@ -169,7 +169,7 @@ def build_parts(setup: AtariSetup, modules: A3CModules, shared: SharedParameters
     options = setup.head_start
     kl = TransferKLLoss(modules.actor, kl_coeff=options.kl_coeff) if options.kl_coeff else None
     schedule = HeadStartSchedule(
-        options, shared, modules.network.fc3.parameters(), setup.optim.alpha, kl
+        options, shared, modules.network.fc3.parameters(), setup.optim.alpha, kl, setup.optim.eps
     )
     return TrainingParts(
         network=modules.network,

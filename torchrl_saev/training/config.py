@@ -175,7 +175,11 @@ class HeadStartConfig:
       annealed linearly to 0 over ``kl_decay_steps`` agent steps (``None``: constant);
     - ``lr_scale``: the learning rate times this for the first ``lr_scale_steps`` steps;
     - ``hold_square_avg_steps``: RMSProp's decay is 1 for the first N steps, so its
-      mean square stays at its start value 1 (plain SGD at lr: an ablation).
+      mean square stays at its start value 1 (plain SGD at lr: an ablation);
+    - ``square_avg_floor_steps``: for the first N steps RMSProp's step divides by
+      ``sqrt(max(ms, eps ** (t / N)) + eps)``: its size grows geometrically from lr to
+      its ceiling ``lr / sqrt(2 eps)`` over N steps rather than within the first ~20k,
+      while the mean square decays as without it (``optim.kind=tf`` only).
     """
 
     critic_warmup: int = 0
@@ -184,6 +188,7 @@ class HeadStartConfig:
     lr_scale: float = 1.0
     lr_scale_steps: int = 0
     hold_square_avg_steps: int = 0
+    square_avg_floor_steps: int = 0
     probe: ProbeConfig = field(default_factory=ProbeConfig)
 
 

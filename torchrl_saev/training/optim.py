@@ -82,3 +82,15 @@ def set_lr(optimizer: torch.optim.Optimizer, lr: float) -> None:
             group["lr"].fill_(lr)
             continue
         group["lr"] = lr
+
+
+def set_square_avg_floor(optimizer: torch.optim.Optimizer, floor: float | None) -> None:
+    """Sets :class:`~torchrl_saev.optim.RMSpropTF`'s ``square_avg_floor`` (``None``: off);
+    a floor already set is changed in place, so a compiled step is not recompiled."""
+    for group in optimizer.param_groups:
+        if floor is None:
+            group["square_avg_floor"] = None
+        elif isinstance(group.get("square_avg_floor"), torch.Tensor):
+            group["square_avg_floor"].fill_(floor)
+        else:
+            group["square_avg_floor"] = torch.tensor(float(floor))
