@@ -12,6 +12,7 @@ sizes), then prints one table. Variants change one thing each:
 - ``critic_coeff_0``: the A3C critic term off;
 - ``ms_held``: RMSProp's mean square held at 1 for the first ``--window`` steps (plain SGD);
 - ``lr_low``: the learning rate 10x lower for the first ``--window`` steps;
+- ``ms_floor``: RMSProp's mean square floored at ``eps^(t/window)`` in its step (issue 27);
 - ``critic_warmup``, ``kl``: the options of the ``transfer`` group.
 
     python benchmarks/head_start.py run --game Pong --pretrain sl_v --steps 30000 \\
@@ -43,6 +44,7 @@ def variants(window: int, kl_coeff: float, kl_decay: int) -> dict[str, list[str]
         "sil_value_authors": ["algo.sil.value_coeff=0.01"],  # the authors' code's value
         "critic_coeff_0": ["loss.critic_coeff=0"],
         "ms_held": [f"transfer.hold_square_avg_steps={window}"],
+        "ms_floor": [f"transfer.square_avg_floor_steps={window}"],
         "lr_low": ["transfer.lr_scale=0.1", f"transfer.lr_scale_steps={window}"],
         "critic_warmup": [f"transfer.critic_warmup={window}"],
         "kl": [f"transfer.kl_coeff={kl_coeff}", f"transfer.kl_decay_steps={kl_decay}"],
