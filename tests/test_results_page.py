@@ -108,8 +108,10 @@ def test_a_collected_run_carries_its_summary_and_makes_a_table(run, tmp_path):
         "command": "python -m torchrl_saev.train +sweep=evidence game=Pong +method=baseline",
     }
     into = tmp_path / "published"
-    copy = collect_run(run, into)
+    copy = collect_run(run, into, beside="the tests, 10 min")
     assert sorted(p.name for p in copy.iterdir()) == ["config.yaml", "scores.csv", "summary.yaml"]
+    assert yaml.safe_load((copy / "summary.yaml").read_text())["beside"] == "the tests, 10 min"
     text = tables(into)
     assert "### Pong: testing score (25,000-step tests on 1 env)" in text
     assert "| A3CTB+SIL | 0 | -20.5 | -19.2 | `runs/Pong_baseline_s0` |" in text
+    assert "| none | the tests, 10 min | `python -m torchrl_saev.train" in text

@@ -94,8 +94,9 @@ def run_summary(run: RunDir) -> dict:
     }
 
 
-def collect_run(run: RunDir, into: Path) -> Path:
-    """Copies what the page cites of ``run`` into ``<into>/runs/<run name>/``."""
+def collect_run(run: RunDir, into: Path, beside: str = "") -> Path:
+    """Copies what the page cites of ``run`` into ``<into>/runs/<run name>/``; ``beside``:
+    what else ran on the machine meanwhile (an A3C+SIL run's result depends on it)."""
     dest = RunDir(Path(into) / "runs" / run.path.name)
     dest.path.mkdir(parents=True, exist_ok=True)
     for source, target in (
@@ -105,7 +106,8 @@ def collect_run(run: RunDir, into: Path) -> Path:
     ):
         if source.is_file():
             shutil.copyfile(source, target)
-    (dest.path / SUMMARY).write_text(yaml.safe_dump(run_summary(run), sort_keys=False))
+    summary = {**run_summary(run), **({"beside": beside} if beside else {})}
+    (dest.path / SUMMARY).write_text(yaml.safe_dump(summary, sort_keys=False))
     return dest.path
 
 
@@ -245,7 +247,7 @@ def score_table(runs: Sequence[PublishedRun], game: str, results: Path) -> list[
 
 def runs_table(runs: Sequence[PublishedRun]) -> list[str]:
     """Per run: agent steps/s, SIL:A3C ratio, wall time, machine, commit, the network it
-    started from, command."""
+    started from, what else ran beside it, command."""
     lines = [
         _row(
             [
@@ -258,10 +260,11 @@ def runs_table(runs: Sequence[PublishedRun]) -> list[str]:
                 "machine",
                 "commit",
                 "network",
+                "what else ran",
                 "command",
             ]
         ),
-        _row(["---"] * 10),
+        _row(["---"] * 11),
     ]
     for run in runs:
         s = run.summary
@@ -283,6 +286,7 @@ def runs_table(runs: Sequence[PublishedRun]) -> list[str]:
                     machine,
                     commit,
                     network_cell(first, run.pretrained),
+                    s.get("beside") or "not recorded",
                     f"`{s.get('command', '')}`",
                 ]
             )
@@ -338,6 +342,7 @@ def main(argv: Sequence[str] | None = None) -> int:
     collect = commands.add_parser("collect", help="copy runs' small files into <into>/runs")
     collect.add_argument("paths", nargs="+", type=Path)
     collect.add_argument("--into", type=Path, required=True)
+    collect.add_argument("--beside", default="", help="what else ran on the machine meanwhile")
     pretrain = commands.add_parser("pretrain", help="append a pre-training to pretrain.csv")
     pretrain.add_argument("run_dir", type=Path)
     pretrain.add_argument("--into", type=Path, required=True)
@@ -361,7 +366,7 @@ def main(argv: Sequence[str] | None = None) -> int:
     if args.action == "collect":
         for path in args.paths:
             for run in RunDir.find(path):
-                print(collect_run(run, args.into))
+                print(collect_run(run, args.into, args.beside))
     elif args.action == "demos":
         for game in args.game:
             _append_csv(args.into / "demos.csv", DEMOS_HEADER, demos_row(args.root, game))
