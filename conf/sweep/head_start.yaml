@@ -1,0 +1,25 @@
+# @package _global_
+# Issue 27: candidates that keep a transferred policy's head start (conf/candidate/), side by
+# side at 300k agent steps from one published network, on the study's protocol
+# (conf/sweep/evidence.yaml: seed 0, the paper's lr annealed over 50M, 25,000-step tests
+# every 100k on one env), e.g.
+#   python -m torchrl_saev.train -m +sweep=head_start game=MsPacman +method=sl_v_ae_all \
+#       pretrain.checkpoint=MsPacman_sl_v_ae_s0 demos.root=<demos>
+# The same command continues a stopped sweep; +candidate=<names> picks some.
+hydra:
+  sweep:
+    dir: ${oc.env:TORCHRL_SAEV_HEAD_START,head_start}
+    subdir: ${game}_${hydra:runtime.choices.method}_${hydra:runtime.choices.candidate}_s${seed}
+  sweeper:
+    params:
+      +candidate: paper,kl_decay_1m,kl_constant,ms_floor_300k,ms_floor_1m
+
+# the study's protocol (evidence.yaml), to 300k
+total_steps: 300_000
+optim:
+  anneal_steps: 50_000_000
+eval:
+  interval: 100_000
+  steps: 25_000
+  num_envs: 1
+resume: auto
