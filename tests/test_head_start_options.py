@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import dataclasses
 import math
+from pathlib import Path
 
 import numpy as np
 import pytest
@@ -22,6 +23,7 @@ from torchrl_saev.settings.typed import from_mapping
 from torchrl_saev.train import CONF_DIR
 from torchrl_saev.training.config import HeadStartConfig
 from torchrl_saev.training.head_start_schedule import HeadStartSchedule, kl_coeff_at, lr_scale_at
+from torchrl_saev.training.resume import flat_leaves
 from torchrl_saev.training.shared_parameters import SharedParameters
 
 
@@ -256,3 +258,32 @@ def test_the_paper_runs_with_every_option_off(exp, transfer):
     assert {k: getattr(head_start, k) for k in off} == off
     assert head_start.probe.interval is None
     assert (cfg.optim.kind, cfg.optim.lr, cfg.loss.critic_coeff) == ("tf", 7e-4, 0.5)
+
+
+CANDIDATES = sorted(p.stem for p in (Path(CONF_DIR) / "candidate").glob("*.yaml"))
+
+
+@pytest.mark.parametrize("candidate", CANDIDATES)
+def test_each_candidate_changes_the_head_start_options_alone(candidate):
+    """Issue 27's candidates (``+candidate=``) differ from the paper's method in
+    ``transfer.*`` only, ``paper`` in nothing."""
+    method = ["game=MsPacman", "+method=sl_v_ae_all"]
+    with initialize_config_dir(config_dir=CONF_DIR, version_base=None):
+        paper = OmegaConf.to_container(compose("config", overrides=method), resolve=False)
+        cfg = compose("config", overrides=[*method, f"+candidate={candidate}"])
+    changed = {
+        k
+        for k, v in flat_leaves(OmegaConf.to_container(cfg, resolve=False)).items()
+        if flat_leaves(paper).get(k) != v
+    }
+    assert all(k.startswith("transfer.") for k in changed), changed
+    assert bool(changed) == (candidate != "paper"), changed
+
+
+def test_the_candidates_sweep_runs_each_to_300k_on_the_studys_protocol():
+    with initialize_config_dir(config_dir=CONF_DIR, version_base=None):
+        cfg = compose("config", overrides=["+sweep=head_start"], return_hydra_config=True)
+    swept = cfg.hydra.sweeper.params["+candidate"].split(",")
+    assert sorted(swept) == CANDIDATES
+    assert (cfg.total_steps, cfg.optim.anneal_steps) == (300_000, 50_000_000)
+    assert (cfg.eval.interval, cfg.eval.steps, cfg.eval.num_envs) == (100_000, 25_000, 1)
