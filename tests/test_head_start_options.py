@@ -17,12 +17,17 @@ from torch import nn
 from torch.distributions import Categorical
 from torchrl.modules import ProbabilisticActor
 
-from torchrl_saev.objectives import TransferKLLoss
+from torchrl_saev.objectives import DemoSupervisedLoss, TransferKLLoss
 from torchrl_saev.optim import RMSpropTF
 from torchrl_saev.settings.typed import from_mapping
 from torchrl_saev.train import CONF_DIR
 from torchrl_saev.training.config import HeadStartConfig
-from torchrl_saev.training.head_start_schedule import HeadStartSchedule, kl_coeff_at, lr_scale_at
+from torchrl_saev.training.head_start_schedule import (
+    HeadStartSchedule,
+    demo_coeff_at,
+    kl_coeff_at,
+    lr_scale_at,
+)
 from torchrl_saev.training.resume import flat_leaves
 from torchrl_saev.training.shared_parameters import SharedParameters
 
@@ -253,6 +258,8 @@ def test_the_paper_runs_with_every_option_off(exp, transfer):
         lr_scale_steps=0,
         hold_square_avg_steps=0,
         square_avg_floor_steps=0,
+        demo_coeff=0.0,
+        demo_decay_steps=None,
     )
     assert {f.name for f in dataclasses.fields(HeadStartConfig)} == {*off, "probe"}
     assert {k: getattr(head_start, k) for k in off} == off
@@ -287,3 +294,17 @@ def test_the_candidates_sweep_runs_each_to_300k_on_the_studys_protocol():
     assert sorted(swept) == CANDIDATES
     assert (cfg.total_steps, cfg.optim.anneal_steps) == (300_000, 50_000_000)
     assert (cfg.eval.interval, cfg.eval.steps, cfg.eval.num_envs) == (100_000, 25_000, 1)
+
+
+def test_the_demonstration_coefficient_follows_its_schedule():
+    body, head, shared = shared_pair()
+    demo = DemoSupervisedLoss(linear_actor(), demo_coeff=0.5)
+    config = HeadStartConfig(demo_coeff=0.5, demo_decay_steps=1000)
+    schedule = HeadStartSchedule(config, shared, head.parameters(), alpha=0.99, demo_loss=demo)
+    for step, expected in ((0, 0.5), (250, 0.375), (1000, 0.0), (4000, 0.0)):
+        schedule.apply(step)
+        assert float(demo.demo_coeff) == pytest.approx(expected)
+        assert demo_coeff_at(config, step) == pytest.approx(expected)
+    assert demo_coeff_at(HeadStartConfig(demo_coeff=0.2), 10**7) == 0.2  # no decay: constant
+    with pytest.raises(ValueError, match="demo_coeff"):
+        HeadStartSchedule(config, shared, head.parameters(), alpha=0.99)

@@ -60,7 +60,7 @@ class OneBatchMemory:
         return TensorDict({"is_demo": torch.zeros(n, dtype=torch.bool)}, batch_size=[n])
 
 
-def sil_learner(mode: str):
+def sil_learner(mode: str, extra: bool = False):
     weight = nn.Parameter(torch.zeros(2))
     local = copy.deepcopy(weight)
     shared = SharedParameters([weight], torch.optim.SGD([weight], lr=0.1), None)
@@ -75,8 +75,31 @@ def sil_learner(mode: str):
         min_size=1,
         rounds_per_update=1.0,
         mode=mode,
+        extra_losses=[ExtraLoss(local)] if extra else (),
     )
     return sil, weight
+
+
+class ExtraLoss(nn.Module):
+    """``loss_extra = 5 * w.sum()`` on the same minibatch."""
+
+    def __init__(self, weight: nn.Parameter):
+        super().__init__()
+        self.weight = weight
+
+    def forward(self, td):
+        assert td.batch_size == torch.Size([4])  # SIL's own minibatch
+        return TensorDict({"loss_extra": 5 * self.weight.sum()}, batch_size=[])
+
+
+def test_the_sil_learner_adds_its_extra_losses_on_the_same_minibatches():
+    sil, weight = sil_learner("interleaved", extra=True)
+    sil.begin()
+    sil.after_a3c_update(samples=20, updates=1)
+    sil.end()
+    # d(loss_a + loss_new + loss_extra)/dw = 1 + 3 + 5 per entry
+    assert weight.tolist() == pytest.approx([-0.9, -0.9])
+    assert "loss_extra" in sil.last_metrics.keys()
 
 
 def test_the_sil_learner_trains_every_loss_term_and_its_mode_decides_the_hooks():

@@ -89,6 +89,11 @@ def test_the_shipped_configs_pass(tmp_path):
             ["transfer.square_avg_floor_steps=1000", "optim.kind=torch"],
             "transfer.square_avg_floor_steps=1000: floors RMSpropTF's mean square",
         ),
+        (["transfer.demo_coeff=-1"], "transfer.demo_coeff=-1: must be >= 0"),
+        (
+            ["transfer.demo_coeff=0.5", "algo=a3ctb_sil"],
+            "transfer.demo_coeff=0.5: learns from the demonstrations in SIL's memory",
+        ),
         (["logger.backend=neptune"], "logger.backend=neptune: expected csv, tensorboard, wandb or"),
     ],
 )

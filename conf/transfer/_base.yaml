@@ -12,6 +12,10 @@ hold_square_avg_steps: 0    # RMSProp's mean square held at its start value 1 fo
 square_avg_floor_steps: 0   # RMSProp's step divides by sqrt(max(ms, eps^(t/N)) + eps) for these N agent
                             # steps: its ceiling grows from lr to lr/sqrt(2 eps) over N steps instead of
                             # within the first ~20k, where it erases a transferred policy (optim.kind=tf)
+demo_coeff: 0.0             # the demonstrators' actions' negative log-likelihood on the demonstration
+                            # transitions of SIL's minibatches (DemoSupervisedLoss; DAPG's term); needs
+                            # algo.sil.load_demos
+demo_decay_steps: null      # demo_coeff annealed linearly to 0 over these agent steps; null: constant
 probe:
   interval: null            # agent steps between head-start measurements (<run_dir>/head_start.csv:
                             # entropy, KL to the start policy, demo accuracy, per-learner update

@@ -66,6 +66,23 @@ def square_avg_floor_problem(cfg: DictConfig) -> str | None:
     return problem
 
 
+def demo_coeff_problem(cfg: DictConfig) -> str | None:
+    """Why ``transfer.demo_coeff`` cannot be used, if it is set: it learns from the
+    demonstrations in SIL's memory D."""
+    key = "transfer.demo_coeff"
+    coeff = OmegaConf.select(cfg, key, default=0.0)
+    if coeff == 0:
+        return None
+    problem = number_problem(cfg, key, lambda v: v > 0, "must be >= 0", integer=False)
+    sil = cfg.algo.sil
+    if problem is None and not (sil.enabled and sil.get("load_demos")):
+        return (
+            f"{key}={coeff}: learns from the demonstrations in SIL's memory; needs "
+            "an algo with SIL and algo.sil.load_demos=true"
+        )
+    return problem
+
+
 def device_problem(key: str, value: object) -> str | None:
     """Why ``value`` (``cpu``, ``cuda``, ``cuda:<n>``, ``mps``) cannot be used here, if so."""
     try:
@@ -203,7 +220,7 @@ def check_settings(cfg: DictConfig) -> None:
         problems.append(
             f"transfer.normalize_fc2={cfg.transfer.normalize_fc2}: expected auto, true or false"
         )
-    _add(problems, square_avg_floor_problem(cfg))
+    _add(problems, square_avg_floor_problem(cfg), demo_coeff_problem(cfg))
     pretraining = cfg.pretrain.name != "none"
     if pretraining:
         problems += pretrain_problems(cfg)

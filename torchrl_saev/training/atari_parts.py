@@ -11,7 +11,7 @@ from torchrl_saev.envs import make_vector_atari_env, minimal_action_set
 from torchrl_saev.envs.atari import AtariFrames, make_gym_atari_env
 from torchrl_saev.envs.reward_shift import RewardShift
 from torchrl_saev.models import A3CModules, make_a3c_modules
-from torchrl_saev.objectives import SILLoss, TBA3CLoss, TransferKLLoss
+from torchrl_saev.objectives import DemoSupervisedLoss, SILLoss, TBA3CLoss, TransferKLLoss
 from torchrl_saev.replay import SILMemory
 from torchrl_saev.return_space import ReturnSpace
 from torchrl_saev.training.config import (
@@ -139,6 +139,12 @@ def build_sil(setup: AtariSetup, modules: A3CModules, shared: SharedParameters) 
         max_nlogp=sil.max_nlogp,
         entropy_coeff=sil.entropy_coeff,
     )
+    options = setup.head_start
+    demo = (
+        DemoSupervisedLoss(local.actor, demo_coeff=options.demo_coeff)
+        if options.demo_coeff
+        else None
+    )
     return SILLearner(
         memory,
         loss,
@@ -152,6 +158,7 @@ def build_sil(setup: AtariSetup, modules: A3CModules, shared: SharedParameters) 
         rounds_per_update=sil.rounds_per_update,
         device=setup.device,
         mode=sil.mode,
+        extra_losses=[] if demo is None else [demo],
     )
 
 
@@ -168,8 +175,19 @@ def build_parts(setup: AtariSetup, modules: A3CModules, shared: SharedParameters
     sil = build_sil(setup, modules, shared) if setup.sil.enabled else None
     options = setup.head_start
     kl = TransferKLLoss(modules.actor, kl_coeff=options.kl_coeff) if options.kl_coeff else None
+    demo = (
+        next((x for x in sil.extra_losses if isinstance(x, DemoSupervisedLoss)), None)
+        if sil
+        else None
+    )
     schedule = HeadStartSchedule(
-        options, shared, modules.network.fc3.parameters(), setup.optim.alpha, kl, setup.optim.eps
+        options,
+        shared,
+        modules.network.fc3.parameters(),
+        setup.optim.alpha,
+        kl,
+        setup.optim.eps,
+        demo_loss=demo,
     )
     return TrainingParts(
         network=modules.network,

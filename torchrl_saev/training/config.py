@@ -179,7 +179,11 @@ class HeadStartConfig:
     - ``square_avg_floor_steps``: for the first N steps RMSProp's step divides by
       ``sqrt(max(ms, eps ** (t / N)) + eps)``: its size grows geometrically from lr to
       its ceiling ``lr / sqrt(2 eps)`` over N steps rather than within the first ~20k,
-      while the mean square decays as without it (``optim.kind=tf`` only).
+      while the mean square decays as without it (``optim.kind=tf`` only);
+    - ``demo_coeff``: the demonstrators' actions' negative log-likelihood on the
+      demonstration transitions of SIL's minibatches, annealed linearly to 0 over
+      ``demo_decay_steps`` agent steps (``None``: constant); needs the demonstrations
+      in D (``algo.sil.load_demos``).
     """
 
     critic_warmup: int = 0
@@ -189,6 +193,8 @@ class HeadStartConfig:
     lr_scale_steps: int = 0
     hold_square_avg_steps: int = 0
     square_avg_floor_steps: int = 0
+    demo_coeff: float = 0.0
+    demo_decay_steps: int | None = None
     probe: ProbeConfig = field(default_factory=ProbeConfig)
 
 

@@ -15,6 +15,8 @@ goes, as functions of the agent step:
 ``critic_warmup``           while ``t < N`` only the value head's parameters are updated
 ``kl_coeff``                ``c_t = c * max(0, 1 - t / kl_decay_steps)`` (constant when
                             ``kl_decay_steps`` is ``None``)
+``demo_coeff``              the same schedule over ``demo_decay_steps`` for SIL's
+                            supervised term on the demonstrations in D
 ==========================  ==========================================================
 
 Each is off by default, so the paper's method is what runs unless one is set.
@@ -31,11 +33,20 @@ from torchrl_saev.training.optim import set_square_avg_floor
 from torchrl_saev.training.shared_parameters import SharedParameters
 
 
+def _annealed(coeff: float, decay_steps: int | None, step: int) -> float:
+    if decay_steps is None:
+        return coeff
+    return coeff * max(0.0, 1.0 - step / max(decay_steps, 1))
+
+
 def kl_coeff_at(config: HeadStartConfig, step: int) -> float:
     """``kl_coeff`` annealed linearly to 0 over ``kl_decay_steps`` agent steps."""
-    if config.kl_decay_steps is None:
-        return config.kl_coeff
-    return config.kl_coeff * max(0.0, 1.0 - step / max(config.kl_decay_steps, 1))
+    return _annealed(config.kl_coeff, config.kl_decay_steps, step)
+
+
+def demo_coeff_at(config: HeadStartConfig, step: int) -> float:
+    """``demo_coeff`` annealed linearly to 0 over ``demo_decay_steps`` agent steps."""
+    return _annealed(config.demo_coeff, config.demo_decay_steps, step)
 
 
 def lr_scale_at(config: HeadStartConfig, step: int) -> float:
@@ -61,6 +72,8 @@ class HeadStartSchedule:
         eps: RMSProp's epsilon, where the mean-square floor ends.
         kl_loss: the :class:`~torchrl_saev.objectives.TransferKLLoss` whose
             coefficient is annealed, if ``kl_coeff`` is set.
+        demo_loss: the :class:`~torchrl_saev.objectives.DemoSupervisedLoss` whose
+            coefficient is annealed, if ``demo_coeff`` is set.
     """
 
     def __init__(
@@ -71,23 +84,27 @@ class HeadStartSchedule:
         alpha: float,
         kl_loss: torch.nn.Module | None = None,
         eps: float = 1e-5,
+        demo_loss: torch.nn.Module | None = None,
     ):
         if config.kl_coeff and kl_loss is None:
             raise ValueError("transfer.kl_coeff is set but no TransferKLLoss was given")
+        if config.demo_coeff and demo_loss is None:
+            raise ValueError("transfer.demo_coeff is set but no DemoSupervisedLoss was given")
         self.config = config
         self.shared = shared
         self.value_head = list(value_head)
         self.alpha = alpha
         self.eps = eps
         self.kl_loss = kl_loss
+        self.demo_loss = demo_loss
 
     def lr(self, annealed: float, step: int) -> float:
         """The learning rate at ``step``, from the annealed one."""
         return annealed * lr_scale_at(self.config, step)
 
     def apply(self, step: int) -> None:
-        """Sets the RMSProp decay and floor, the trained parameters and the KL coefficient
-        of ``step``."""
+        """Sets the RMSProp decay and floor, the trained parameters and the KL and
+        demonstration coefficients of ``step``."""
         config = self.config
         held = step < config.hold_square_avg_steps
         for group in self.shared.optimizer.param_groups:
@@ -98,3 +115,5 @@ class HeadStartSchedule:
         self.shared.train_only(self.value_head if step < config.critic_warmup else None)
         if self.kl_loss is not None:
             self.kl_loss.kl_coeff = kl_coeff_at(config, step)
+        if self.demo_loss is not None:
+            self.demo_loss.demo_coeff = demo_coeff_at(config, step)

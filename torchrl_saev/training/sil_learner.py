@@ -13,7 +13,7 @@ from __future__ import annotations
 
 import contextlib
 import threading
-from collections.abc import Iterator
+from collections.abc import Iterator, Sequence
 
 import torch
 from tensordict import TensorDict
@@ -44,6 +44,9 @@ class SILLearner:
         rounds_per_update: in interleaved mode, SIL rounds per A3C update.
         mode: ``"async"``, a thread of its own between :meth:`begin` and :meth:`end`
             (the paper), or ``"interleaved"``, rounds run by :meth:`after_a3c_update`.
+        extra_losses: loss modules on the learner's copy whose ``loss_*`` entries are
+            added on the same minibatches (e.g. a
+            :class:`~torchrl_saev.objectives.DemoSupervisedLoss`).
     """
 
     def __init__(
@@ -61,11 +64,13 @@ class SILLearner:
         rounds_per_update: float = 1.0,
         device: torch.device | str = "cpu",
         mode: str = "async",
+        extra_losses: Sequence[torch.nn.Module] = (),
     ):
         if mode not in SIL_MODES:
             raise ValueError(f"SILLearner: mode={mode!r}; expected one of {SIL_MODES}")
         self.memory = memory
         self.loss_module = loss_module
+        self.extra_losses = list(extra_losses)
         self.shared = shared
         self.mode = mode
         self.episodes = episodes
@@ -111,6 +116,8 @@ class SILLearner:
     def _minibatch(self) -> TensorDict:
         batch = self.memory.sample(self.batch_size).to(self.device)
         losses = self.loss_module(batch)
+        for extra in self.extra_losses:
+            losses.update(extra(batch))
         grads = torch.autograd.grad(total_loss(losses), self.local_params, allow_unused=True)
         self.shared.apply_gradients(grads, source="sil")
         if self.memory.prioritized:
