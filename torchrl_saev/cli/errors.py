@@ -21,6 +21,7 @@ from collections.abc import Callable, Iterator
 
 from torchrl_saev.artefacts.checkpoint import CheckpointError
 from torchrl_saev.artefacts.game_video import VideoUnavailable
+from torchrl_saev.artefacts.run_dir import ConfigFileError
 from torchrl_saev.data.cache import CacheError
 from torchrl_saev.data.download import DownloadError
 from torchrl_saev.data.errors import DemoDataError
@@ -50,6 +51,7 @@ USER_ERRORS: dict[type[Exception], str] = {
     TransferError: "",
     ReturnSpaceError: "",
     ReportError: "",
+    ConfigFileError: "",
 }
 EXIT_USER_ERROR = 2
 EXIT_FAILED_RUN = 1
