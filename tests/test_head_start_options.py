@@ -107,6 +107,49 @@ def test_transfer_kl_runs_neither_network_once_its_coefficient_is_0():
     assert math.isnan(float(out["transfer_kl"]))
 
 
+def test_an_adaptive_transfer_kl_doubles_or_halves_its_coefficient_about_its_target():
+    torch.manual_seed(0)
+    actor = linear_actor()
+    loss = TransferKLLoss(actor, kl_coeff=0.5, kl_target=0.02)
+    loss.set_reference()
+    batch = TensorDict({"observation": torch.randn(16, 4)}, [16])
+    layer = actor.module[0].module
+    out = loss(batch)  # no move yet: KL 0 < 0.02 / 1.5, halved after this forward
+    assert float(out["loss_transfer_kl"]) == 0.0 and float(loss.kl_coeff) == 0.25
+    with torch.no_grad():
+        layer.bias.add_(torch.tensor([2.0, 0.0, -2.0]))
+    out = loss(batch)
+    kl = float(out["transfer_kl"])
+    assert kl > 1.5 * 0.02
+    assert float(out["loss_transfer_kl"]) == pytest.approx(0.25 * kl)  # measured at 0.25
+    assert float(loss.kl_coeff) == 0.5  # then doubled
+    out["loss_transfer_kl"].backward()  # the in-place adaptation left the graph intact
+    assert layer.weight.grad is not None
+    loss.kl_target = kl  # within [target / 1.5, 1.5 target]: kept
+    loss(batch)
+    assert float(loss.kl_coeff) == 0.5
+    loss.eval()  # adapted in training mode only
+    loss.kl_target = 10 * kl
+    loss(batch)
+    assert float(loss.kl_coeff) == 0.5
+    loss.train()
+    for _ in range(200):  # halved again and again, never to 0
+        loss(batch)
+    assert float(loss.kl_coeff) == pytest.approx(TransferKLLoss.ADAPTED_RANGE[0], rel=1e-6)
+    with pytest.raises(ValueError, match="kl_target"):
+        TransferKLLoss(actor, kl_coeff=0.0, kl_target=0.02)
+
+
+def test_the_schedule_leaves_an_adaptive_coefficient_alone():
+    body, head, shared = shared_pair()
+    kl = TransferKLLoss(linear_actor(), kl_coeff=0.4, kl_target=0.02)
+    config = HeadStartConfig(kl_coeff=0.4, kl_target=0.02)
+    schedule = HeadStartSchedule(config, shared, head.parameters(), alpha=0.99, kl_loss=kl)
+    kl.kl_coeff = 3.0  # as adapted
+    schedule.apply(5000)
+    assert float(kl.kl_coeff) == 3.0
+
+
 def test_transfer_kl_reference_round_trips_through_its_state():
     actor = linear_actor()
     loss = TransferKLLoss(actor)
@@ -254,6 +297,7 @@ def test_the_paper_runs_with_every_option_off(exp, transfer):
         critic_warmup=0,
         kl_coeff=0.0,
         kl_decay_steps=None,
+        kl_target=None,
         lr_scale=1.0,
         lr_scale_steps=0,
         hold_square_avg_steps=0,

@@ -89,6 +89,11 @@ def test_the_shipped_configs_pass(tmp_path):
             ["transfer.square_avg_floor_steps=1000", "optim.kind=torch"],
             "transfer.square_avg_floor_steps=1000: floors RMSpropTF's mean square",
         ),
+        (["transfer.kl_target=0.02"], "transfer.kl_target=0.02: adapts the KL penalty"),
+        (
+            ["transfer.kl_target=0.02", "transfer.kl_coeff=1", "transfer.kl_decay_steps=1000"],
+            "transfer.kl_target=0.02: adapts the coefficient that transfer.kl_decay_steps=1000",
+        ),
         (["transfer.demo_coeff=-1"], "transfer.demo_coeff=-1: must be >= 0"),
         (
             ["transfer.demo_coeff=0.5", "algo=a3ctb_sil"],

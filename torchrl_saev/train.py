@@ -231,7 +231,8 @@ def run(cfg: DictConfig):
 
 def hold_transferred_policy(parts: TrainingParts) -> None:
     """Gives each :class:`~torchrl_saev.objectives.TransferKLLoss` its reference: the
-    policy as transferred, kept in the checkpoints so that a resumed run holds the same."""
+    policy as transferred, kept in the checkpoints so that a resumed run holds the same;
+    and an adapted coefficient (``transfer.kl_target``) continues where it was."""
     for loss in parts.extra_losses:
         state = parts.extra_state.get("transfer_reference")
         if state is None:
@@ -239,6 +240,12 @@ def hold_transferred_policy(parts: TrainingParts) -> None:
             parts.extra_state["transfer_reference"] = loss.reference_state()
         else:
             loss.set_reference(state)
+        if loss.kl_target is not None:
+            adapted = parts.extra_state.get("transfer_kl_coeff")
+            if adapted is not None:
+                loss.kl_coeff = float(adapted)
+            # the buffer itself: each checkpoint stores its value then
+            parts.extra_state["transfer_kl_coeff"] = loss.kl_coeff
 
 
 def head_start_probe(

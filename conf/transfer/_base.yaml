@@ -5,6 +5,8 @@ critic_warmup: 0            # agent steps at the start in which only the value h
                             # A3C's and SIL's gradients to the trunk and policy head are dropped
 kl_coeff: 0.0               # KL(pi_transferred || pi) penalty on the A3C updates (TransferKLLoss)
 kl_decay_steps: null        # kl_coeff annealed linearly to 0 over these agent steps; null: constant
+kl_target: null             # a KL that kl_coeff (its start) is adapted to hold, x2 above 1.5 kl_target,
+                            # x0.5 below kl_target/1.5 (PPO's adaptive KL); null: kl_decay_steps' schedule
 lr_scale: 1.0               # the learning rate times this for the first lr_scale_steps agent steps
 lr_scale_steps: 0
 hold_square_avg_steps: 0    # RMSProp's mean square held at its start value 1 for these agent

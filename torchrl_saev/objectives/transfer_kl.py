@@ -35,6 +35,14 @@ class TransferKLLoss(LossModule):
 
     Keyword Args:
         kl_coeff: :math:`c`, the starting coefficient (``>= 0``).
+        kl_target: ``None``, or a target KL that the coefficient is adapted to hold, as
+            TorchRL's :class:`~torchrl.objectives.KLPENPPOLoss` adapts its ``beta``: after
+            each forward in training mode it is multiplied by ``increment`` when the
+            measured KL exceeds ``1.5 kl_target`` and by ``decrement`` when it is below
+            ``kl_target / 1.5``, within ``[1e-8, 1e8]`` (a coefficient halved to 0 could
+            never grow again). A schedule then leaves it alone
+            (``transfer.kl_target``).
+        increment, decrement: the factors of that adaptation (``>= 1`` and ``<= 1``).
 
     ``forward`` returns ``loss_transfer_kl`` (:math:`L^{KL}`) and ``transfer_kl`` (the
     unscaled, detached mean KL, for logging). Once :math:`c_t` is 0 (the end of its
@@ -80,10 +88,33 @@ class TransferKLLoss(LossModule):
     tensor_keys: _AcceptedKeys
     _schedulable_buffers = frozenset({"kl_coeff"})
 
-    def __init__(self, actor_network: ProbabilisticTensorDictSequential, *, kl_coeff: float = 1.0):
+    #: the adapted coefficient's bounds
+    ADAPTED_RANGE = (1e-8, 1e8)
+
+    def __init__(
+        self,
+        actor_network: ProbabilisticTensorDictSequential,
+        *,
+        kl_coeff: float = 1.0,
+        kl_target: float | None = None,
+        increment: float = 2.0,
+        decrement: float = 0.5,
+    ):
         if kl_coeff < 0:
             raise ValueError(f"TransferKLLoss: kl_coeff must be >= 0, got {kl_coeff}")
+        if kl_target is not None and not (kl_target > 0 and kl_coeff > 0):
+            raise ValueError(
+                f"TransferKLLoss: kl_target={kl_target} needs kl_target > 0 and a starting "
+                f"kl_coeff > 0, got kl_coeff={kl_coeff}"
+            )
+        if increment < 1 or decrement > 1:
+            raise ValueError(
+                f"TransferKLLoss: increment must be >= 1 and decrement <= 1, got "
+                f"{increment} and {decrement}"
+            )
         super().__init__()
+        self.kl_target = kl_target
+        self.increment, self.decrement = increment, decrement
         self.actor_network = actor_network
         # a module of its own, not a parameter of the loss: the optimizer must not see it
         self._reference = [copy.deepcopy(actor_network).requires_grad_(False)]
@@ -129,6 +160,18 @@ class TransferKLLoss(LossModule):
             reference_logp = self._logits(self.reference, tensordict).log_softmax(-1)
         logp = self._logits(self.actor_network, tensordict).log_softmax(-1)
         kl = (reference_logp.exp() * (reference_logp - logp)).sum(-1).mean()
-        return TensorDict(
-            {"loss_transfer_kl": self.kl_coeff * kl, "transfer_kl": kl.detach()}, batch_size=[]
-        )
+        # a copy: the adaptation below changes the buffer in place, which backward needs
+        penalty = self.kl_coeff.clone() * kl
+        if self.kl_target is not None and self.training:
+            self._adapt(float(kl))
+        return TensorDict({"loss_transfer_kl": penalty, "transfer_kl": kl.detach()}, batch_size=[])
+
+    def _adapt(self, kl: float) -> None:
+        if kl > 1.5 * self.kl_target:
+            factor = self.increment
+        elif kl < self.kl_target / 1.5:
+            factor = self.decrement
+        else:
+            return
+        low, high = self.ADAPTED_RANGE
+        self.kl_coeff = min(high, max(low, float(self.kl_coeff) * factor))

@@ -83,6 +83,26 @@ def demo_coeff_problem(cfg: DictConfig) -> str | None:
     return problem
 
 
+def kl_target_problem(cfg: DictConfig) -> str | None:
+    """Why ``transfer.kl_target`` cannot be used, if it is set: it adapts a KL penalty
+    that starts at ``transfer.kl_coeff`` instead of scheduling it."""
+    key = "transfer.kl_target"
+    target = OmegaConf.select(cfg, key, default=None)
+    if target is None:
+        return None
+    problem = number_problem(cfg, key, lambda v: v > 0, "must be > 0 (or null)", integer=False)
+    if problem:
+        return problem
+    if not cfg.transfer.kl_coeff:
+        return f"{key}={target}: adapts the KL penalty; set transfer.kl_coeff > 0, its start"
+    if cfg.transfer.kl_decay_steps is not None:
+        return (
+            f"{key}={target}: adapts the coefficient that transfer.kl_decay_steps="
+            f"{cfg.transfer.kl_decay_steps} would anneal; set one of them"
+        )
+    return None
+
+
 def device_problem(key: str, value: object) -> str | None:
     """Why ``value`` (``cpu``, ``cuda``, ``cuda:<n>``, ``mps``) cannot be used here, if so."""
     try:
@@ -220,7 +240,7 @@ def check_settings(cfg: DictConfig) -> None:
         problems.append(
             f"transfer.normalize_fc2={cfg.transfer.normalize_fc2}: expected auto, true or false"
         )
-    _add(problems, square_avg_floor_problem(cfg), demo_coeff_problem(cfg))
+    _add(problems, square_avg_floor_problem(cfg), demo_coeff_problem(cfg), kl_target_problem(cfg))
     pretraining = cfg.pretrain.name != "none"
     if pretraining:
         problems += pretrain_problems(cfg)

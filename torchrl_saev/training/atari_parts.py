@@ -174,7 +174,11 @@ def build_parts(setup: AtariSetup, modules: A3CModules, shared: SharedParameters
     )
     sil = build_sil(setup, modules, shared) if setup.sil.enabled else None
     options = setup.head_start
-    kl = TransferKLLoss(modules.actor, kl_coeff=options.kl_coeff) if options.kl_coeff else None
+    kl = (
+        TransferKLLoss(modules.actor, kl_coeff=options.kl_coeff, kl_target=options.kl_target)
+        if options.kl_coeff
+        else None
+    )
     demo = (
         next((x for x in sil.extra_losses if isinstance(x, DemoSupervisedLoss)), None)
         if sil

@@ -172,7 +172,8 @@ class HeadStartConfig:
     - ``critic_warmup``: for the first N agent steps only the value head learns (A3C's
       and SIL's gradients to the trunk and the policy head are dropped);
     - ``kl_coeff``: a KL penalty towards the transferred policy on the A3C updates,
-      annealed linearly to 0 over ``kl_decay_steps`` agent steps (``None``: constant);
+      annealed linearly to 0 over ``kl_decay_steps`` agent steps (``None``: constant),
+      or, with ``kl_target``, adapted to hold that KL (PPO's adaptive rule);
     - ``lr_scale``: the learning rate times this for the first ``lr_scale_steps`` steps;
     - ``hold_square_avg_steps``: RMSProp's decay is 1 for the first N steps, so its
       mean square stays at its start value 1 (plain SGD at lr: an ablation);
@@ -189,6 +190,7 @@ class HeadStartConfig:
     critic_warmup: int = 0
     kl_coeff: float = 0.0
     kl_decay_steps: int | None = None
+    kl_target: float | None = None
     lr_scale: float = 1.0
     lr_scale_steps: int = 0
     hold_square_avg_steps: int = 0

@@ -14,7 +14,8 @@ goes, as functions of the agent step:
                             geometrically from ``lr`` to ``lr / sqrt(2 eps)`` over N steps
 ``critic_warmup``           while ``t < N`` only the value head's parameters are updated
 ``kl_coeff``                ``c_t = c * max(0, 1 - t / kl_decay_steps)`` (constant when
-                            ``kl_decay_steps`` is ``None``)
+                            ``kl_decay_steps`` is ``None``); with ``kl_target`` the loss
+                            adapts it and the schedule leaves it alone
 ``demo_coeff``              the same schedule over ``demo_decay_steps`` for SIL's
                             supervised term on the demonstrations in D
 ==========================  ==========================================================
@@ -113,7 +114,7 @@ class HeadStartSchedule:
             floor = square_avg_floor_at(config, step, self.eps)
             set_square_avg_floor(self.shared.optimizer, floor)
         self.shared.train_only(self.value_head if step < config.critic_warmup else None)
-        if self.kl_loss is not None:
+        if self.kl_loss is not None and config.kl_target is None:
             self.kl_loss.kl_coeff = kl_coeff_at(config, step)
         if self.demo_loss is not None:
             self.demo_loss.demo_coeff = demo_coeff_at(config, step)
