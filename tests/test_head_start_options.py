@@ -352,3 +352,24 @@ def test_the_demonstration_coefficient_follows_its_schedule():
     assert demo_coeff_at(HeadStartConfig(demo_coeff=0.2), 10**7) == 0.2  # no decay: constant
     with pytest.raises(ValueError, match="demo_coeff"):
         HeadStartSchedule(config, shared, head.parameters(), alpha=0.99)
+
+
+def test_an_adapted_kl_coefficient_continues_across_a_resume(tmp_path):
+    from types import SimpleNamespace
+
+    from torchrl_saev.artefacts.checkpoint import load_checkpoint, save_checkpoint
+    from torchrl_saev.train import hold_transferred_policy
+
+    def parts(extra_state):
+        loss = TransferKLLoss(linear_actor(), kl_coeff=1.0, kl_target=0.02)
+        return SimpleNamespace(extra_losses=[loss], extra_state=extra_state), loss
+
+    first, loss = parts({})
+    hold_transferred_policy(first)
+    loss.kl_coeff = 0.125  # adapted during training
+    save_checkpoint({"extra": dict(first.extra_state)}, tmp_path / "last.pt")
+
+    resumed, again = parts(load_checkpoint(tmp_path / "last.pt")["extra"])
+    hold_transferred_policy(resumed)
+    assert float(again.kl_coeff) == 0.125
+    assert resumed.extra_state["transfer_kl_coeff"] is again.kl_coeff  # saved as it adapts
