@@ -125,14 +125,19 @@ class HeadStartProbe:
             return self.network(self.states["pixels"])[0]
 
     def step_quantiles(self) -> dict[str, float]:
-        """Quantiles of ``lr / sqrt(ms + eps)`` over the sampled entries, pooled."""
+        """Quantiles of ``lr / sqrt(ms + eps)`` over the sampled entries, pooled; with a
+        floor under the mean square (``transfer.square_avg_floor_steps``), of the step it
+        takes, ``lr / sqrt(max(ms, floor) + eps)``."""
         group = self.shared.optimizer.param_groups[0]
         lr, eps = float(group["lr"]), group["eps"]
+        floor = group.get("square_avg_floor")
         state = self.shared.optimizer.state
         values = []
         for param, index in zip(self.shared.params, self._samples, strict=True):
             ms = state.get(param, {}).get("square_avg")
             ms = torch.ones(len(index)) if ms is None else ms.reshape(-1)[index].float().cpu()
+            if floor is not None:
+                ms = ms.clamp(min=float(floor))
             values.append(lr / (ms + eps).sqrt())
         pooled = torch.cat(values)
         return {f"eff_step_q{int(q * 100):02d}": float(pooled.quantile(q)) for q in QUANTILES}
