@@ -137,3 +137,12 @@ def test_names_must_match_the_shared_parameters(tmp_path):
     states = TensorDict({"pixels": torch.randn(2, 4), "action": torch.zeros(2).long()}, [2])
     with pytest.raises(ValueError, match="names"):
         HeadStartProbe(network, shared, ["fc2.weight"], states, tmp_path / "h.csv", 100)
+
+
+def test_the_step_quantiles_see_the_mean_square_floor(tmp_path):
+    network, shared, states, probe = make_probe(tmp_path)
+    for p in shared.params:  # a decayed mean square everywhere
+        shared.optimizer.state[p]["square_avg"] = torch.full_like(p, 1e-6)
+    assert probe.row(0)["eff_step_q50"] == pytest.approx(0.01 / np.sqrt(1e-6 + 1e-4), rel=1e-5)
+    shared.optimizer.param_groups[0]["square_avg_floor"] = torch.tensor(1e-2)
+    assert probe.row(0)["eff_step_q50"] == pytest.approx(0.01 / np.sqrt(1e-2 + 1e-4), rel=1e-5)
