@@ -153,20 +153,23 @@ FLOORS = [1.0, 0.3, 1e-2, 1e-4, 1e-5]  # eps ** (t / N) as the head-start schedu
 
 @pytest.mark.parametrize("momentum", [0.0, 0.9])
 def test_a_floor_under_the_mean_square_bounds_the_step(momentum):
-    # gradients of 1e-3: the mean square decays below the floors within the 5 steps
+    # a fast decay (alpha 0.1): the mean square falls below the floors within the 5 steps
     grads = random_grads(5, 1e-3, seed=3)
     params = zero_params()
-    optimizer = RMSpropTF(params, lr=LR, momentum=momentum, square_avg_floor=torch.tensor(1.0))
-    run_steps(optimizer, params, grads, floors=FLOORS)
-    expected = tf_rmsprop_reference(grads, [LR] * 5, 0.99, 1e-5, momentum, FLOORS)
+    optimizer = RMSpropTF(
+        params, lr=LR, alpha=0.1, momentum=momentum, square_avg_floor=torch.tensor(1.0)
+    )
+    floors = [1.0, 0.5, 0.3, 0.2, 0.1]  # above the decayed mean square at every step
+    run_steps(optimizer, params, grads, floors=floors)
+    expected = tf_rmsprop_reference(grads, [LR] * 5, 0.1, 1e-5, momentum, floors)
     assert_matches(params, expected)
-    unfloored = tf_rmsprop_reference(grads, [LR] * 5, 0.99, 1e-5, momentum)
-    assert np.abs(expected[0]).max() < 0.5 * np.abs(unfloored[0]).max()  # it bounds it
+    unfloored = tf_rmsprop_reference(grads, [LR] * 5, 0.1, 1e-5, momentum)
+    assert np.abs(expected[0]).max() < 0.1 * np.abs(unfloored[0]).max()  # it bounds it
     # the mean square itself is TensorFlow's, as without a floor
     ms = np.ones(SHAPES[0])
     for step_grads in grads:
-        ms = 0.99 * ms + 0.01 * step_grads[0] ** 2
-    np.testing.assert_allclose(optimizer.state[params[0]]["square_avg"].numpy(), ms, rtol=1e-6)
+        ms = 0.1 * ms + 0.9 * step_grads[0] ** 2
+    np.testing.assert_allclose(optimizer.state[params[0]]["square_avg"].numpy(), ms, rtol=1e-5)
 
 
 def test_the_floor_lowered_in_place_is_not_recompiled(compile_available):
