@@ -28,7 +28,6 @@ from pathlib import Path
 from typing import Any
 
 import torch
-from torchrl.checkpoint import GlobalRNGState
 
 #: accelerators whose RNG state GlobalRNGState saves, with how to tell they are here
 _ACCELERATORS = {
@@ -42,6 +41,10 @@ def rng_state() -> dict[str, Any]:
     """Every process-global RNG's state: Python's, NumPy's, torch's CPU generator and
     those of initialised accelerators (TorchRL's :class:`~torchrl.checkpoint.GlobalRNGState`),
     as plain values and tensors that ``torch.load(weights_only=True)`` reads."""
+    # imported here: torchrl's import costs ~3 s, which the modules that only read run
+    # directories through this one (reports, manifests) would pay for nothing
+    from torchrl.checkpoint import GlobalRNGState
+
     return GlobalRNGState().state_dict()
 
 
@@ -52,6 +55,8 @@ def restore_rng(saved: dict[str, Any] | torch.Tensor) -> None:
     if isinstance(saved, torch.Tensor):
         torch.set_rng_state(saved)
         return
+    from torchrl.checkpoint import GlobalRNGState
+
     here = {k: v for k, v in saved.items() if k not in _ACCELERATORS or _ACCELERATORS[k]()}
     GlobalRNGState().load_state_dict(here)
 
