@@ -210,9 +210,12 @@ def _log_progress(
     last = update == p.updates
     if update % p.log_interval == 0 or last:
         log_scalars(logger, history, "train", dict(out.items()), update)
+        # shown with the bar's next throttled refresh, not at once: in a log file a line
+        # per log interval would not be throttled
         bar.set_postfix(
             loss=f"{float(out['loss']):.4g}",
             acc=f"{float(out.get('accuracy', float('nan'))):.3f}",
+            refresh=False,
         )
     if data.holdout is not None and (update % p.eval_interval == 0 or last):
         held = evaluate(trainer, data.holdout, job.device)
