@@ -47,10 +47,10 @@ from torchrl_saev.reporting.runs import (
     ReportError,
     format_steps,
     method_sort_key,
-    read_config,
     read_scalar,
     read_scores,
     run_config,
+    run_identity,
 )
 from torchrl_saev.reporting.training_log import training_scalars
 
@@ -198,14 +198,14 @@ class PublishedRun:
     def __init__(self, path: Path):
         self.path = path
         run = RunDir(path)
-        self.game, self.seed, self.method = read_config(run.config)
+        config = run_config(run)
+        self.game, self.seed, self.method = run_identity(config, run.config)
         steps, scores = read_scores(run.scores)
         self.scores = dict(zip(steps.tolist(), scores.tolist(), strict=True))
         summary = path / SUMMARY
         self.summary = yaml.safe_load(summary.read_text()) if summary.is_file() else {}
         prov = yaml.safe_load(run.provenance.read_text()) if run.provenance.is_file() else None
         self.starts = prov or []
-        config = run_config(run)
         self.testing = (int(setting(config, "eval.steps")), int(setting(config, "eval.num_envs")))
         self.pretrained = setting(config, "pretrain.name", default="none") != "none"
 

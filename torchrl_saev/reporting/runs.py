@@ -139,7 +139,11 @@ def run_config(run: RunDir) -> dict[str, Any]:
 
 def read_config(path: Path) -> tuple[str, int, str]:
     """``(game, seed, method label)`` from a run's ``config.yaml`` at ``path``."""
-    config = run_config(RunDir(path.parent))
+    return run_identity(run_config(RunDir(path.parent)), path)
+
+
+def run_identity(config: Mapping[str, Any], path: Path) -> tuple[str, int, str]:
+    """``(game, seed, method label)`` of a run's config, read from ``path``."""
     game = _canonical_game(str(_select(config, "game", path)))
     seed = _select(config, "seed", path)
     if not isinstance(seed, int):

@@ -26,9 +26,9 @@ from torchrl_saev.artefacts.run_dir import RunDir, setting
 from torchrl_saev.reporting.runs import (
     ReportError,
     format_steps,
-    read_config,
     read_scores,
     run_config,
+    run_identity,
 )
 from torchrl_saev.reporting.training_log import training_scalars
 
@@ -55,8 +55,8 @@ class JobStatus:
 def job_status(run: RunDir, now: float | None = None) -> JobStatus:
     """The status of the job in ``run`` at time ``now`` (default: now)."""
     now = time.time() if now is None else now
-    game, seed, method = read_config(run.config)
     config = run_config(run)
+    game, seed, method = run_identity(config, run.config)
     total = int(setting(config, "total_steps"))
     interval = int(setting(config, "eval.interval"))
     steps, scores = read_scores(run.scores) if run.scores.is_file() else ([], [])
