@@ -2,6 +2,7 @@
 # Groups: algo (a3c, a3ctb, a3c_sil, a3ctb_sil), pretrain (none, sl, sl_v, sl_v_ae, ae),
 # transfer (all, no_fc), exp (pong, mspacman, smoke).
 defaults:
+  - _schema  # the keys' types (torchrl_saev/settings/schema.py): a wrong one fails at compose
   - algo: a3ctb
   - pretrain: none
   - transfer: all

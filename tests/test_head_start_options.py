@@ -19,7 +19,7 @@ from torchrl.modules import ProbabilisticActor
 
 from torchrl_saev.objectives import DemoSupervisedLoss, TransferKLLoss
 from torchrl_saev.optim import RMSpropTF
-from torchrl_saev.settings.typed import from_mapping
+from torchrl_saev.settings.typed import typed_settings
 from torchrl_saev.train import CONF_DIR
 from torchrl_saev.training.config import HeadStartConfig
 from torchrl_saev.training.head_start_schedule import (
@@ -288,10 +288,11 @@ def test_the_paper_runs_with_every_option_off(exp, transfer):
     """The shipped experiments with pre-training compose to the paper's method: no
     option of issue 18 is on, and nothing is probed."""
     with initialize_config_dir(config_dir=CONF_DIR, version_base=None):
-        cfg = compose("config", overrides=[f"+exp={exp}", "pretrain=sl_v", f"transfer={transfer}"])
-    settings = OmegaConf.to_container(cfg.transfer, resolve=True)
-    head_start = from_mapping(HeadStartConfig, settings, prefix="transfer.")
-    assert head_start == HeadStartConfig()
+        overrides = [f"+exp={exp}", "pretrain=sl_v", f"transfer={transfer}", "run_dir=r"]
+        cfg = compose("config", overrides=overrides)
+    head_start = typed_settings(cfg).transfer
+    fields = [f.name for f in dataclasses.fields(HeadStartConfig)]
+    assert HeadStartConfig(**{k: getattr(head_start, k) for k in fields}) == HeadStartConfig()
     # each option's off value, named here so that a new option must say what off is
     off = dict(
         critic_warmup=0,

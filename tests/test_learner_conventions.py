@@ -14,10 +14,9 @@ from torch import nn
 from torchrl_saev.artefacts.checkpoint import load_checkpoint
 from torchrl_saev.artefacts.run_dir import RunDir
 from torchrl_saev.return_space import ReturnSpace
-from torchrl_saev.settings.typed import ConfigError, from_mapping
 from torchrl_saev.training import background_testing as bt
 from torchrl_saev.training.a3c_learner import A3CLearner
-from torchrl_saev.training.config import OptimConfig, SILConfig, TrainerConfig
+from torchrl_saev.training.config import TrainerConfig
 from torchrl_saev.training.episodes import EpisodeQueue
 from torchrl_saev.training.shared_parameters import SharedParameters
 from torchrl_saev.training.sil_learner import SILLearner
@@ -121,20 +120,6 @@ def test_the_sil_learner_trains_every_loss_term_and_its_mode_decides_the_hooks()
     assert sil._thread is None and sil.rounds >= 1
     with pytest.raises(ValueError, match="mode='sometimes'"):
         sil_learner("sometimes")
-
-
-def test_from_mapping_converts_and_names_missing_keys():
-    sil = from_mapping(SILConfig, {"capacity": 10, "value_coeff": 1, "advantage_clip": None})
-    assert sil.capacity == 10 and sil.value_coeff == 1.0 and isinstance(sil.value_coeff, float)
-    assert sil.advantage_clip is None and sil.mode == "async"
-    config = from_mapping(
-        TrainerConfig,
-        {"run_dir": "r", "optim": {"kind": "torch", "lr": 1}, "collector": {"num_actors": 4}},
-    )
-    assert config.optim == OptimConfig(kind="torch", lr=1.0)
-    assert config.collector.num_actors == 4 and config.collector.t_max == 20
-    with pytest.raises(ConfigError, match="run_dir is missing"):
-        from_mapping(TrainerConfig, {"total_steps": 5})
 
 
 def test_the_trainer_stores_the_return_space_and_calls_on_scores(tmp_path):

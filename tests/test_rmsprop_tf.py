@@ -11,12 +11,11 @@ import pytest
 import torch
 from cartpole import cartpole_parts
 from hydra import compose, initialize_config_dir
-from omegaconf import OmegaConf
 
 import torchrl_saev
 from torchrl_saev.artefacts.checkpoint import load_checkpoint, save_checkpoint
 from torchrl_saev.optim import RMSpropTF, rmsprop_tf
-from torchrl_saev.settings.typed import from_mapping
+from torchrl_saev.settings.typed import typed_settings
 from torchrl_saev.train import CONF_DIR, trainer_config
 from torchrl_saev.training.config import OptimConfig
 from torchrl_saev.training.shared_parameters import SharedParameters
@@ -255,8 +254,7 @@ def optim_cfg(**overrides):
 def test_config_picks_the_optimizer():
     model = torch.nn.Linear(3, 2)
     with initialize_config_dir(config_dir=CONF_DIR, version_base=None):
-        default = OmegaConf.to_container(compose("config").optim, resolve=True)
-    default = from_mapping(OptimConfig, default)
+        default = typed_settings(compose("config", overrides=["run_dir=r"])).optim
     assert default.kind == "tf"
     net = SharedParameters.from_config(model.parameters(), default)
     assert type(net.optimizer) is RMSpropTF and net.optimizer_kind == "tf"

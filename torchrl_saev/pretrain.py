@@ -31,46 +31,35 @@ from torchrl_saev.cli.errors import reported_errors, take_verbose_flag
 from torchrl_saev.data import demo_episodes
 from torchrl_saev.data.sources import canonical_source
 from torchrl_saev.envs.games import resolve_game
-from torchrl_saev.loggers import LoggerSettings
-from torchrl_saev.pretraining import DemoSource, PretrainJob, PretrainSettings, run_pretraining
-from torchrl_saev.return_space import ReturnSpace
+from torchrl_saev.pretraining import DemoSource, PretrainJob, run_pretraining
 from torchrl_saev.settings.checks import check_pretrain_settings, run_dir_of
 from torchrl_saev.settings.packaged_conf import CONFIG_PATH
-from torchrl_saev.settings.typed import from_mapping
+from torchrl_saev.settings.typed import typed_settings
 from torchrl_saev.training.resume import ResumeError
-
-
-def return_space(cfg: DictConfig) -> ReturnSpace:
-    """The learners' return space: ``loss.gamma``, ``algo.transformed``,
-    ``algo.clip_rewards`` and ``loss.reward_shift``."""
-    return ReturnSpace.of_settings(cfg.loss, cfg.algo)
 
 
 def pretrain_job(cfg: DictConfig) -> PretrainJob:
     """The pre-training ``cfg`` describes (its ``pretrain`` group is not ``none``)."""
-    settings = OmegaConf.to_container(cfg.pretrain, resolve=True)
-    # a config stored before this key existed (resume=...) was trained with the sum
-    settings.setdefault("reconstruction_reduction", "sum")
-    game = resolve_game(cfg.game)
+    settings = typed_settings(cfg)
+    game = resolve_game(settings.game)
+    demos = settings.demos
     return PretrainJob(
         demos=DemoSource(
             game=game,
-            episodes=tuple(demo_episodes(game, cfg.demos.episodes)),
-            root=cfg.demos.root,
-            download=bool(cfg.demos.download),
-            verify=bool(cfg.demos.get("verify", True)),  # absent from older stored configs
-            source=canonical_source(cfg.demos.get("source")),  # likewise
+            episodes=tuple(demo_episodes(game, demos.episodes)),
+            root=demos.root,
+            download=demos.download,
+            verify=demos.verify,
+            source=canonical_source(demos.source),
         ),
-        settings=from_mapping(PretrainSettings, settings, prefix="pretrain."),
-        return_space=return_space(cfg),
-        seed=int(cfg.seed),
-        input_size=int(cfg.env.input_size),
-        frame_stack=int(cfg.env.frame_stack),
-        device=str(cfg.device),
+        settings=settings.pretrain,
+        return_space=settings.return_space(),
+        seed=settings.seed,
+        input_size=settings.env.input_size,
+        frame_stack=settings.env.frame_stack,
+        device=settings.device,
         run_dir=str(run_dir_of(cfg)),
-        logger=from_mapping(
-            LoggerSettings, OmegaConf.to_container(cfg.logger, resolve=True), prefix="logger."
-        ),
+        logger=settings.logger,
         config=OmegaConf.to_container(cfg, resolve=True),
     )
 

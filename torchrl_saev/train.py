@@ -26,25 +26,15 @@ from torchrl_saev.artefacts.run_dir import RunDir
 from torchrl_saev.cli.errors import reported_errors, take_verbose_flag
 from torchrl_saev.cli.launchers import launcher_problem
 from torchrl_saev.envs import resolve_game
-from torchrl_saev.pretrain import pretrain_job, return_space
+from torchrl_saev.pretrain import pretrain_job
 from torchrl_saev.reporting.curves import plot_run_scores
 from torchrl_saev.return_space import ReturnSpace
 from torchrl_saev.settings.checks import check_settings
 from torchrl_saev.settings.packaged_conf import CONFIG_PATH, conf_dir
-from torchrl_saev.settings.typed import from_mapping
+from torchrl_saev.settings.schema import RunSettings, SILSwitch
+from torchrl_saev.settings.typed import typed_settings
 from torchrl_saev.training.atari_parts import AtariSetup
-from torchrl_saev.training.config import (
-    CollectorConfig,
-    EnvConfig,
-    EvalConfig,
-    HeadStartConfig,
-    LoggerConfig,
-    LossConfig,
-    OptimConfig,
-    ProbeConfig,
-    SILConfig,
-    TrainerConfig,
-)
+from torchrl_saev.training.config import ProbeConfig, TrainerConfig
 from torchrl_saev.training.resume import (
     ResumeError,
     flat_leaves,
@@ -102,42 +92,41 @@ def _plain(cfg: DictConfig) -> dict:
     return OmegaConf.to_container(cfg, resolve=True)
 
 
-def _group(cfg: DictConfig, cls, key: str):
-    return from_mapping(cls, OmegaConf.to_container(cfg[key], resolve=True), prefix=f"{key}.")
-
-
-def trainer_config(cfg: DictConfig) -> TrainerConfig:
-    """The training loop's settings in ``cfg``, with ``cfg`` itself as the run's config."""
+def trainer_config(cfg: DictConfig, settings: RunSettings | None = None) -> TrainerConfig:
+    """The training loop's settings in ``cfg`` (``settings``: its typed tree, if made
+    already), with ``cfg`` itself as the run's config."""
+    s = settings or typed_settings(cfg)
     return TrainerConfig(
-        run_dir=str(cfg.run_dir),
-        total_steps=int(cfg.total_steps),
-        seed=int(cfg.seed),
-        device=str(cfg.device),
-        name=f"{cfg.game} {cfg.algo.name}",
-        collector=_group(cfg, CollectorConfig, "collector"),
-        eval=_group(cfg, EvalConfig, "eval"),
-        logger=_group(cfg, LoggerConfig, "logger"),
-        optim=_group(cfg, OptimConfig, "optim"),
-        keep_memory=bool(cfg.checkpoint.keep_memory),
+        run_dir=s.run_dir,
+        total_steps=s.total_steps,
+        seed=s.seed,
+        device=s.device,
+        name=f"{s.game} {s.algo.name}",
+        collector=s.collector,
+        eval=s.eval,
+        logger=s.logger,
+        optim=s.optim,
+        keep_memory=s.checkpoint.keep_memory,
         config=OmegaConf.to_container(cfg, resolve=True),
     )
 
 
-def atari_setup(cfg: DictConfig) -> AtariSetup:
-    """What the Atari parts of ``cfg`` are built from."""
+def atari_setup(settings: RunSettings) -> AtariSetup:
+    """What the Atari parts of a run with these ``settings`` are built from."""
+    sil = settings.algo.sil
     return AtariSetup(
-        game=resolve_game(cfg.game),
-        return_space=return_space(cfg),
-        env=_group(cfg, EnvConfig, "env"),
-        loss=from_mapping(LossConfig, OmegaConf.to_container(cfg.loss), prefix="loss."),
-        sil=from_mapping(SILConfig, OmegaConf.to_container(cfg.algo.sil), prefix="algo.sil."),
-        eval=_group(cfg, EvalConfig, "eval"),
-        optim=_group(cfg, OptimConfig, "optim"),
+        game=resolve_game(settings.game),
+        return_space=settings.return_space(),
+        env=settings.env,
+        loss=settings.loss,
+        sil=sil.as_config() if isinstance(sil, SILSwitch) else sil,
+        eval=settings.eval,
+        optim=settings.optim,
         # options beyond the paper; absent from configs stored before them: off
-        head_start=_group(cfg, HeadStartConfig, "transfer"),
-        seed=int(cfg.seed),
-        device=str(cfg.device),
-        actor_device=str(cfg.collector.device),
+        head_start=settings.transfer,
+        seed=settings.seed,
+        device=settings.device,
+        actor_device=settings.collector.device,
     )
 
 
@@ -207,8 +196,9 @@ def run(cfg: DictConfig):
     from torchrl_saev.training.trainer import Trainer
 
     torch.manual_seed(cfg.seed)
-    setup = atari_setup(cfg)
-    config = trainer_config(cfg)
+    settings = typed_settings(cfg)
+    setup = atari_setup(settings)
+    config = trainer_config(cfg, settings)
     modules = build_modules(setup)
     shared = SharedParameters.from_config(modules.network.parameters(), config.optim)
     parts = build_parts(setup, modules, shared)

@@ -1,4 +1,8 @@
 # A3C with the transformed Bellman operator h on raw rewards.
+defaults:
+  - _schema  # torchrl_saev/settings/schema.py: AlgoSettings
+  - _self_
+
 name: a3ctb
 label: A3CTB
 transformed: true

@@ -1,5 +1,6 @@
 # A3CTB plus the asynchronous self-imitation learner (raw rewards, h-transformed returns).
 defaults:
+  - _schema_sil  # torchrl_saev/settings/schema.py: SILAlgoSettings
   - _self_  # first: the composed algo keeps its key order (name .. clip_rewards, then sil);
             # _sil wins over this file, so set no sil value here
   - _sil

@@ -1,4 +1,8 @@
 # Settings shared by every pre-training option (Table 2); each option file starts from these.
+defaults:
+  - _schema  # torchrl_saev/settings/schema.py: PretrainSettings
+  - _self_
+
 supervised_weight: 1.0
 value_weight: 1.0
 reconstruction_weight: 1.0

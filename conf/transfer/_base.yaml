@@ -1,6 +1,10 @@
 # Beyond the paper, all off by default: options that keep a transferred policy through
 # its first A3CTB+SIL updates, and the ablations that measure what erases it (issue 18;
 # torchrl_saev/training/head_start_schedule.py). Each transfer option file starts from these.
+defaults:
+  - _schema  # torchrl_saev/settings/schema.py: TransferSettings
+  - _self_
+
 critic_warmup: 0            # agent steps at the start in which only the value head (fc3) learns:
                             # A3C's and SIL's gradients to the trunk and policy head are dropped
 kl_coeff: 0.0               # KL(pi_transferred || pi) penalty on the A3C updates (TransferKLLoss)

@@ -61,9 +61,14 @@ class PretrainSettings:
     cache_dir: str | None = None
 
     def __post_init__(self) -> None:
-        problems = settings_problems(asdict(self))
-        if problems:
-            raise ValueError("; ".join(problems))
+        # as tuples whether built directly or from a config's lists (OmegaConf.to_object)
+        object.__setattr__(self, "betas", tuple(self.betas))
+        object.__setattr__(self, "holdout_episodes", tuple(self.holdout_episodes))
+
+    def problems(self) -> list[str]:
+        """Why these settings cannot pre-train, one ``pretrain.<key>=<value>: ...`` line
+        each (:func:`settings_problems`); :class:`PretrainJob` refuses them."""
+        return settings_problems(asdict(self))
 
     def hashed(self) -> dict[str, Any]:
         """The settings that decide the weights: the cache key's ``"pretrain"`` entry."""
@@ -139,6 +144,11 @@ class PretrainJob:
     run_dir: str = "."
     logger: LoggerSettings = field(default_factory=LoggerSettings)
     config: dict[str, Any] = field(default_factory=dict)
+
+    def __post_init__(self) -> None:
+        problems = self.settings.problems()
+        if problems:
+            raise ValueError("; ".join(problems))
 
     @property
     def game(self) -> str:

@@ -1,5 +1,6 @@
-"""The commands' settings: checked before any work (``checks``), reported in one
-:class:`SettingsError` (``errors``), turned into the library's typed objects (``typed``),
+"""The commands' settings: their schema in Hydra's ConfigStore (``schema``), checked
+before any work (``checks``), reported in one :class:`SettingsError` (``errors``),
+turned into the library's typed objects (``typed``),
 the per-game values of the configs (``per_game``) and where the configs are
 (``packaged_conf``)."""
 

@@ -22,14 +22,14 @@ import torchrl_saev.pretraining.published as published
 from torchrl_saev.artefacts.game_video import video_problem
 from torchrl_saev.data.selection import demo_episodes
 from torchrl_saev.envs.games import UnknownGameError, resolve_game
-from torchrl_saev.loggers import LoggerSettings, logger_problems
+from torchrl_saev.loggers import logger_problems
 from torchrl_saev.pretraining.cache import given_checkpoint_problem
 from torchrl_saev.pretraining.config import settings_problems
 from torchrl_saev.pretraining.transfer import NORMALIZE_FC2, TRANSFER_LAYERS
 from torchrl_saev.return_space import ReturnSpace
 from torchrl_saev.settings.errors import SettingsError as SettingsError  # public here too
 from torchrl_saev.settings.errors import raise_problems
-from torchrl_saev.settings.typed import from_mapping
+from torchrl_saev.settings.typed import ConfigError, typed_settings
 from torchrl_saev.training.config import loop_problems, number_problem, positive_int_problem
 from torchrl_saev.training.optim import OPTIMIZERS
 from torchrl_saev.training.sil_learner import SIL_MODES
@@ -151,12 +151,16 @@ def run_dir_problem(key: str, path: object) -> str | None:
     return None
 
 
-def logger_config_problems(cfg: DictConfig, *, optional: bool = False) -> list[str]:
-    """Why ``logger.*`` cannot log (:func:`torchrl_saev.loggers.logger_problems`);
-    ``optional``: null turns the logger off."""
-    mapping = OmegaConf.to_container(cfg.logger, resolve=True)
-    settings = from_mapping(LoggerSettings, mapping, prefix="logger.")
-    return logger_problems(settings, optional=optional)
+def schema_problems(cfg: DictConfig, *, optional_logger: bool = False) -> list[str]:
+    """What :func:`~torchrl_saev.settings.typed.typed_settings` refuses in ``cfg`` (a key
+    added with ``+`` that the schema lacks), else why ``logger.*`` cannot log
+    (:func:`torchrl_saev.loggers.logger_problems`; ``optional_logger``: null turns the
+    logger off)."""
+    try:
+        settings = typed_settings(cfg)
+    except ConfigError as err:
+        return [str(err)]
+    return logger_problems(settings.logger, optional=optional_logger)
 
 
 def game_problem(cfg: DictConfig) -> str | None:
@@ -250,7 +254,7 @@ def check_settings(cfg: DictConfig) -> None:
         problems,
         device_problem("device", cfg.device),
         device_problem("collector.device", cfg.collector.device),
-        *logger_config_problems(cfg),
+        *schema_problems(cfg),
         run_dir_problem("run_dir", cfg.run_dir),
     )
     raise_problems(problems)
@@ -268,7 +272,7 @@ def check_pretrain_settings(cfg: DictConfig) -> None:
         problems,
         game,
         device_problem("device", cfg.device),
-        *logger_config_problems(cfg, optional=True),
+        *schema_problems(cfg, optional_logger=True),
         run_dir_problem("resume" if cfg.get("resume") else "run_dir", run_dir_of(cfg)),
     )
     raise_problems(problems)

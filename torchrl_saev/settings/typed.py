@@ -1,68 +1,72 @@
-"""Typed configuration objects built from plain mappings (Hydra's, once resolved).
+"""The composed config as the library's typed objects, made once by each command.
 
-The library's classes take small frozen dataclasses, not Hydra's ``DictConfig``;
-only the entry points (``torchrl_saev.train``, ``torchrl_saev.pretrain``) turn the
-composed config into them with :func:`from_mapping`, as structured configs do in
-TorchRL's and hydra-zen's examples. A library user builds the dataclasses directly.
+The library's classes take small frozen dataclasses, not Hydra's ``DictConfig``; the
+entry points (``torchrl_saev.train``, ``torchrl_saev.pretrain``) turn their config into a
+:class:`~torchrl_saev.settings.schema.RunSettings` with :func:`typed_settings`
+(``OmegaConf.to_object`` on the schema). A library user builds the dataclasses directly.
 """
 
 from __future__ import annotations
 
-import dataclasses
-import types
-import typing
+import copy
 from collections.abc import Mapping
-from typing import Any, TypeVar
+from typing import Any
 
-T = TypeVar("T")
+from omegaconf import DictConfig, OmegaConf
+from omegaconf.errors import OmegaConfBaseException
+
+from torchrl_saev.pretraining.config import PretrainSettings
+from torchrl_saev.settings.schema import (
+    AlgoSettings,
+    RunSettings,
+    SILAlgoSettings,
+    TransferSettings,
+    writable,
+)
 
 
 class ConfigError(ValueError):
-    """A mapping that does not hold what a config dataclass needs."""
+    """A config that does not hold what the schema needs: an unknown key or a wrong type."""
 
 
-def _convert(value: Any, hint: Any, key: str) -> Any:
-    origin = typing.get_origin(hint)
-    if origin in (typing.Union, types.UnionType):
-        options = typing.get_args(hint)
-        if value is None and type(None) in options:
-            return None
-        (hint,) = [o for o in options if o is not type(None)]
-        origin = typing.get_origin(hint)
-    if dataclasses.is_dataclass(hint):
-        if not isinstance(value, Mapping):
-            raise ConfigError(f"{key}: expected a mapping for {hint.__name__}, got {value!r}")
-        return from_mapping(hint, value, prefix=f"{key}.")
-    if origin is tuple:
-        args = typing.get_args(hint)
-        item = args[0] if len(args) == 2 and args[1] is Ellipsis else None
-        hints = [item] * len(value) if item is not None else list(args)
-        if len(hints) != len(value):
-            raise ConfigError(f"{key}={value!r}: expected {len(hints)} values")
-        pairs = enumerate(zip(value, hints, strict=True))
-        return tuple(_convert(v, h, f"{key}[{i}]") for i, (v, h) in pairs)
-    if origin is dict or hint is Any:
-        return value
-    if hint in (int, float, str, bool):
-        # the settings checks name a wrong type first; this keeps 1 and 1.0 one value
-        return hint(value)
-    return value
+#: values that configs stored before their key existed were run with, where the
+#: schema's default (the paper's) differs
+STORED_BEFORE = {("pretrain", "reconstruction_reduction"): "sum"}
 
 
-def from_mapping(cls: type[T], mapping: Mapping[str, Any], *, prefix: str = "") -> T:
-    """``cls(**...)`` from the entries of ``mapping`` named like ``cls``'s fields.
+def typed_settings(config: Mapping[str, Any]) -> RunSettings:
+    """``config`` as the typed tree of the schema: Hydra's composed config, or one stored
+    in a run directory (``config.yaml``, a checkpoint), whose groups are typed by what
+    they hold (an algo with SIL settings is a ``SILAlgoSettings``) and whose keys added
+    since it was written take the schema's defaults (:data:`STORED_BEFORE` where the
+    run used another value). An unknown key or a value of the wrong type is a
+    :class:`ConfigError` naming its full key."""
+    plain = _plain(config)
+    for (group, key), value in STORED_BEFORE.items():
+        if isinstance(plain.get(group), dict):
+            plain[group].setdefault(key, value)
+    schema = writable(RunSettings)
+    sil = isinstance(plain.get("algo"), dict) and len(plain["algo"].get("sil") or {}) > 1
+    schema.algo = writable(SILAlgoSettings if sil else AlgoSettings)
+    schema.pretrain = writable(PretrainSettings)
+    schema.transfer = writable(TransferSettings)
+    try:
+        return OmegaConf.to_object(OmegaConf.merge(schema, plain))
+    except OmegaConfBaseException as err:
+        raise ConfigError(_one_line(err)) from None
 
-    Values are converted to the fields' types (nested dataclasses recursively,
-    tuples from lists); entries that are not fields are ignored (a config group
-    holds names and labels for humans too); a field without a default that the
-    mapping lacks is a :class:`ConfigError` naming ``<prefix><field>``.
-    """
-    hints = typing.get_type_hints(cls)
-    values = {}
-    for field in dataclasses.fields(cls):
-        key = f"{prefix}{field.name}"
-        if field.name in mapping:
-            values[field.name] = _convert(mapping[field.name], hints[field.name], key)
-        elif field.default is dataclasses.MISSING and field.default_factory is dataclasses.MISSING:
-            raise ConfigError(f"{key} is missing (needed by {cls.__name__})")
-    return cls(**values)
+
+def _plain(config: Mapping[str, Any]) -> dict[str, Any]:
+    """A resolved copy; Hydra's own node (``return_hydra_config``) is not a setting."""
+    if isinstance(config, DictConfig):
+        plain = OmegaConf.to_container(config, resolve=True)
+    else:
+        plain = copy.deepcopy(dict(config))
+    plain.pop("hydra", None)
+    return plain
+
+
+def _one_line(err: OmegaConfBaseException) -> str:
+    message = str(err).splitlines()[0]
+    key = getattr(err, "full_key", None)
+    return f"{key}: {message}" if key else message

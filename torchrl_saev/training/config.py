@@ -1,7 +1,8 @@
 """The training loop's typed settings; the defaults are the paper's (Table 2).
 
-Each dataclass mirrors one group of ``conf/config.yaml`` (``torchrl_saev.train`` builds
-them with :func:`~torchrl_saev.settings.typed.from_mapping`); a library user builds them
+Each dataclass is the schema of one group of ``conf/config.yaml``
+(:mod:`torchrl_saev.settings.schema`), and ``torchrl_saev.train`` gets them from
+:func:`~torchrl_saev.settings.typed.typed_settings`; a library user builds them
 directly, e.g. ``TrainerConfig(run_dir="runs/x", total_steps=60_000)``.
 """
 
@@ -30,8 +31,13 @@ def number_problem(
     kinds = int if integer else (int, float)
     # bool is an int in Python, but total_steps=true is a mistake
     if isinstance(value, bool) or not isinstance(value, kinds) or not ok(value):
-        return f"{key}={value}: {allowed}"
+        return f"{key}={shown(value)}: {allowed}"
     return None
+
+
+def shown(value: Any) -> Any:
+    """``value`` as the user typed it: the schema makes ``optim.lr=0`` the float 0.0."""
+    return int(value) if isinstance(value, float) and value.is_integer() else value
 
 
 def positive_int_problem(config: Mapping[str, Any], key: str, what: str) -> str | None:
