@@ -88,6 +88,32 @@ def test_the_package_has_no_import_circle():
     assert circles(import_graph(module_files())) == []
 
 
+#: the Hydra commands and the layer that turns their config into the library's objects
+OMEGACONF_USERS = {
+    "torchrl_saev.train",
+    "torchrl_saev.pretrain",
+    "torchrl_saev.record",
+    "torchrl_saev.settings.schema",
+    "torchrl_saev.settings.typed",
+    "torchrl_saev.settings.per_game",
+}
+
+
+def omegaconf_users(modules: dict[str, Path]) -> set[str]:
+    return {
+        m
+        for m, path in modules.items()
+        for node in ast.walk(ast.parse(path.read_text()))
+        if any(n.split(".")[0] == "omegaconf" for n in _imported(node, m, False))
+    }
+
+
+def test_below_the_commands_nothing_imports_omegaconf():
+    users = omegaconf_users(module_files())
+    assert "torchrl_saev.train" in users  # the imports were read
+    assert users <= OMEGACONF_USERS, sorted(users - OMEGACONF_USERS)
+
+
 def test_a_circle_is_found():
     graph = {"a": {"b"}, "b": {"c"}, "c": {"a"}, "d": {"a"}}
     assert circles(graph) == [["a", "b", "c"]]
@@ -100,6 +126,5 @@ def test_a_circle_is_found():
 if __name__ == "__main__":
     modules = module_files()
     print("circles:", circles(import_graph(modules)) or "none")
-    users = sorted(m for m, p in modules.items() if "omegaconf" in p.read_text())
-    print("import omegaconf:", ", ".join(users))
+    print("import omegaconf:", ", ".join(sorted(omegaconf_users(modules))))
     sys.exit(0)

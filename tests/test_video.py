@@ -8,7 +8,6 @@ import sys
 import numpy as np
 import pytest
 import torch
-from omegaconf import OmegaConf
 
 import torchrl_saev.pretraining.published as published
 from torchrl_saev.artefacts import game_video
@@ -19,8 +18,8 @@ from torchrl_saev.cli.checkpoint_network import load_checkpoint_network
 from torchrl_saev.envs.atari import make_gym_atari_env
 from torchrl_saev.models import A3CNetwork
 from torchrl_saev.play import play, play_games
-from torchrl_saev.settings.checks import video_setting_problem
 from torchrl_saev.training import background_testing
+from torchrl_saev.training.config import EvalConfig
 from torchrl_saev.training.testing_score import GymTestingPlayer, play_gym_games
 
 COLOURS = [(255, 0, 0), (0, 255, 0), (0, 0, 255), (255, 255, 255)]
@@ -158,14 +157,12 @@ def test_tensorboard_receives_the_video(tmp_path):
 
 
 def test_settings_name_the_extra_and_the_one_env_player(monkeypatch):
-    cfg = OmegaConf.create({"eval": {"video": True, "num_envs": 1}})
-    assert video_setting_problem(cfg) is None
-    assert video_setting_problem(OmegaConf.create({"eval": {"video": False}})) is None
-    cfg.eval.num_envs = 4
-    assert "eval.num_envs=4" in video_setting_problem(cfg)
-    cfg.eval.num_envs = 1
+    assert EvalConfig(video=True, num_envs=1).video_problem() is None
+    assert EvalConfig(video=False, num_envs=4).video_problem() is None
+    assert "eval.num_envs=4" in EvalConfig(video=True, num_envs=4).video_problem()
     monkeypatch.setitem(sys.modules, "imageio_ffmpeg", None)  # import raises ImportError
-    assert "pip install 'torchrl_saev[video]'" in video_setting_problem(cfg)
+    assert "pip install 'torchrl_saev[video]'" in EvalConfig(video=True).video_problem()
+    assert EvalConfig(video=True).problems() == [EvalConfig(video=True).video_problem()]
 
 
 @pytest.fixture

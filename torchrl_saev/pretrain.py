@@ -59,7 +59,7 @@ def pretrain_job(cfg: DictConfig) -> PretrainJob:
         frame_stack=settings.env.frame_stack,
         device=settings.device,
         run_dir=str(run_dir_of(cfg)),
-        logger=settings.logger,
+        logger=settings.logger.logger_settings(),
         config=OmegaConf.to_container(cfg, resolve=True),
     )
 

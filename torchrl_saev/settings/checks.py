@@ -1,106 +1,37 @@
-"""Every setting that can be checked without doing any work, checked in one place.
+"""The checks of a command's settings before any work: the typed tree's own
+(:meth:`RunSettings.problems <torchrl_saev.settings.schema.RunSettings.problems>`, each
+group checking its keys) and what needs this machine (the devices, the run directory,
+a given pre-trained network's file).
 
 ``python -m torchrl_saev.train`` calls :func:`check_settings` and
 ``python -m torchrl_saev.pretrain`` :func:`check_pretrain_settings` before anything
 is built, so that a typo fails in a second instead of after pre-training (up to
 ~80 minutes) and after loading the demonstrations. Each problem names the key, its
 value and what is allowed; all problems found are reported at once in one
-:class:`SettingsError`. The checks the library's own classes keep for callers that
-bypass the config (``actors_per_worker``, :meth:`TrainerConfig.problems
-<torchrl_saev.training.config.TrainerConfig.problems>`) are the same functions, not copies.
+:class:`SettingsError`. The library's own classes run the same checks for callers that
+bypass the config (:meth:`TrainerConfig.problems
+<torchrl_saev.training.config.TrainerConfig.problems>`, :class:`PretrainJob
+<torchrl_saev.pretraining.config.PretrainJob>`): the same methods, not copies.
 """
 
 from __future__ import annotations
 
 import tempfile
+from collections.abc import Mapping
 from pathlib import Path
+from typing import Any
 
 import torch
-from omegaconf import DictConfig, OmegaConf
 
 import torchrl_saev.pretraining.published as published
-from torchrl_saev.artefacts.game_video import video_problem
-from torchrl_saev.data.selection import demo_episodes
-from torchrl_saev.envs.games import UnknownGameError, resolve_game
+from torchrl_saev.envs.games import resolve_game
 from torchrl_saev.loggers import logger_problems
 from torchrl_saev.pretraining.cache import given_checkpoint_problem
-from torchrl_saev.pretraining.config import settings_problems
-from torchrl_saev.pretraining.transfer import NORMALIZE_FC2, TRANSFER_LAYERS
-from torchrl_saev.return_space import ReturnSpace
 from torchrl_saev.settings.errors import SettingsError as SettingsError  # public here too
 from torchrl_saev.settings.errors import raise_problems
+from torchrl_saev.settings.schema import RunSettings
 from torchrl_saev.settings.typed import ConfigError, typed_settings
-from torchrl_saev.training.config import loop_problems, number_problem, positive_int_problem
-from torchrl_saev.training.optim import OPTIMIZERS
-from torchrl_saev.training.sil_learner import SIL_MODES
-
-PRETRAIN_OPTIONS = ("sl", "sl_v", "sl_v_ae", "ae")
-
-
-def _add(problems: list[str], *found: str | None) -> None:
-    problems.extend(p for p in found if p)
-
-
-def video_setting_problem(cfg: DictConfig) -> str | None:
-    """Why ``eval.video=true`` cannot record here, if it is set."""
-    if not OmegaConf.select(cfg, "eval.video", default=False):
-        return None
-    if OmegaConf.select(cfg, "eval.num_envs", default=1) != 1:
-        return (
-            f"eval.video=true: records the one-env testing player, "
-            f"got eval.num_envs={cfg.eval.num_envs} (set eval.num_envs=1)"
-        )
-    missing = video_problem()
-    return f"eval.video=true: {missing}" if missing else None
-
-
-def square_avg_floor_problem(cfg: DictConfig) -> str | None:
-    """Why ``transfer.square_avg_floor_steps`` cannot be used, if it is set."""
-    key = "transfer.square_avg_floor_steps"
-    steps = OmegaConf.select(cfg, key, default=0)
-    if steps == 0:
-        return None
-    problem = positive_int_problem(cfg, key, "agent steps of the floor under RMSProp's mean square")
-    if problem is None and cfg.optim.kind != "tf":
-        return f"{key}={steps}: floors RMSpropTF's mean square; needs optim.kind=tf"
-    return problem
-
-
-def demo_coeff_problem(cfg: DictConfig) -> str | None:
-    """Why ``transfer.demo_coeff`` cannot be used, if it is set: it learns from the
-    demonstrations in SIL's memory D."""
-    key = "transfer.demo_coeff"
-    coeff = OmegaConf.select(cfg, key, default=0.0)
-    if coeff == 0:
-        return None
-    problem = number_problem(cfg, key, lambda v: v > 0, "must be >= 0", integer=False)
-    sil = cfg.algo.sil
-    if problem is None and not (sil.enabled and sil.get("load_demos")):
-        return (
-            f"{key}={coeff}: learns from the demonstrations in SIL's memory; needs "
-            "an algo with SIL and algo.sil.load_demos=true"
-        )
-    return problem
-
-
-def kl_target_problem(cfg: DictConfig) -> str | None:
-    """Why ``transfer.kl_target`` cannot be used, if it is set: it adapts a KL penalty
-    that starts at ``transfer.kl_coeff`` instead of scheduling it."""
-    key = "transfer.kl_target"
-    target = OmegaConf.select(cfg, key, default=None)
-    if target is None:
-        return None
-    problem = number_problem(cfg, key, lambda v: v > 0, "must be > 0 (or null)", integer=False)
-    if problem:
-        return problem
-    if not cfg.transfer.kl_coeff:
-        return f"{key}={target}: adapts the KL penalty; set transfer.kl_coeff > 0, its start"
-    if cfg.transfer.kl_decay_steps is not None:
-        return (
-            f"{key}={target}: adapts the coefficient that transfer.kl_decay_steps="
-            f"{cfg.transfer.kl_decay_steps} would anneal; set one of them"
-        )
-    return None
+from torchrl_saev.training.config import found
 
 
 def device_problem(key: str, value: object) -> str | None:
@@ -134,10 +65,10 @@ def device_problem(key: str, value: object) -> str | None:
     return f"{key}={value}: device type {device.type!r} is not supported; use cpu, cuda[:n] or mps"
 
 
-def run_dir_of(cfg: DictConfig) -> Path:
+def run_dir_of(cfg: Mapping[str, Any]) -> Path:
     """The directory a command writes into: ``resume`` when it continues a run, else
     ``run_dir``."""
-    return Path(cfg.resume) if cfg.get("resume") else Path(cfg.run_dir)
+    return Path(cfg["resume"]) if cfg.get("resume") else Path(cfg["run_dir"])
 
 
 def run_dir_problem(key: str, path: object) -> str | None:
@@ -151,128 +82,65 @@ def run_dir_problem(key: str, path: object) -> str | None:
     return None
 
 
-def schema_problems(cfg: DictConfig, *, optional_logger: bool = False) -> list[str]:
-    """What :func:`~torchrl_saev.settings.typed.typed_settings` refuses in ``cfg`` (a key
-    added with ``+`` that the schema lacks), else why ``logger.*`` cannot log
-    (:func:`torchrl_saev.loggers.logger_problems`; ``optional_logger``: null turns the
-    logger off)."""
-    try:
-        settings = typed_settings(cfg)
-    except ConfigError as err:
-        return [str(err)]
-    return logger_problems(settings.logger, optional=optional_logger)
-
-
-def game_problem(cfg: DictConfig) -> str | None:
-    try:
-        resolve_game(str(cfg.game))
-    except UnknownGameError as err:
-        return f"game={cfg.game}: {err}"
-    return None
-
-
-def pretrain_problems(cfg: DictConfig) -> list[str]:
-    """The ``pretrain.*`` keys of a pre-training (``pretrain`` other than ``none``)."""
-    p = cfg.pretrain
-    if p.name == "none":
-        return [f"pretrain=none: choose a pre-training ({', '.join(PRETRAIN_OPTIONS)})"]
-    problems = settings_problems(OmegaConf.to_container(p, resolve=True))
-    if p.get("checkpoint"):
-        _add(problems, checkpoint_setting_problem(cfg))
-    return problems
-
-
-def checkpoint_setting_problem(cfg: DictConfig) -> str | None:
+def checkpoint_setting_problem(settings: RunSettings) -> str | None:
     """Why ``pretrain.checkpoint`` (a file or a published network's short name) cannot
     start this run: missing, or :func:`~torchrl_saev.pretraining.cache.given_checkpoint_problem`."""
-    given = str(cfg.pretrain.checkpoint)
+    given = str(settings.pretrain.checkpoint)
     path = published.resolve(given)
     if not path.is_file():
         return f"pretrain.checkpoint={given}: {published.missing_message(given)}"
-    try:
-        game = resolve_game(str(cfg.game))
-    except UnknownGameError:
+    if settings.game_problem():
         return None  # reported as game=
-    space = ReturnSpace.of_settings(cfg.loss, cfg.algo)
+    env = settings.env
     problem = given_checkpoint_problem(
-        path, game, int(cfg.env.input_size), int(cfg.env.frame_stack), space
+        path, resolve_game(settings.game), env.input_size, env.frame_stack, settings.return_space()
     )
     return None if problem is None else f"pretrain.checkpoint={path} {problem}"
 
 
-def _demo_problem(cfg: DictConfig) -> str | None:
+def _typed(cfg: Mapping[str, Any]) -> RunSettings:
     try:
-        demo_episodes(cfg.game, cfg.demos.episodes)
-    except ValueError as err:
-        return f"demos.episodes={cfg.demos.episodes}: {err}"
+        return typed_settings(cfg)
+    except ConfigError as err:  # nothing else can be checked without the typed tree
+        raise SettingsError([str(err)]) from None
+
+
+def _given_network_problem(settings: RunSettings) -> str | None:
+    if settings.pretraining and settings.pretrain.checkpoint:
+        return checkpoint_setting_problem(settings)
     return None
 
 
-def check_settings(cfg: DictConfig) -> None:
+def check_settings(cfg: Mapping[str, Any]) -> None:
     """Checks a training config (``python -m torchrl_saev.train``) before any work.
 
     Creates ``run_dir`` (it must be writable). Raises :class:`SettingsError`
     listing every problem found.
     """
-    problems = loop_problems(cfg)
-    _add(problems, positive_int_problem(cfg, "eval.num_envs", "testing games played side by side"))
-    _add(problems, video_setting_problem(cfg))
-    game = game_problem(cfg)
-    _add(problems, game)
-    sil = cfg.algo.sil
-    if sil.enabled and sil.mode not in SIL_MODES:
-        problems.append(f"algo.sil.mode={sil.mode}: expected {' or '.join(SIL_MODES)}")
-    if cfg.optim.kind not in OPTIMIZERS:
-        problems.append(f"optim.kind={cfg.optim.kind}: expected {' or '.join(OPTIMIZERS)}")
-    _add(
-        problems,
-        number_problem(cfg, "optim.lr", lambda v: v > 0, "must be > 0", integer=False),
-        number_problem(cfg, "optim.eps", lambda v: v > 0, "must be > 0", integer=False),
-        number_problem(
-            cfg, "optim.alpha", lambda v: 0 <= v < 1, "must be in [0, 1)", integer=False
-        ),
-        number_problem(cfg, "optim.momentum", lambda v: v >= 0, "must be >= 0", integer=False),
-    )
-    if OmegaConf.select(cfg, "optim.anneal_steps") is not None:
-        what = "agent steps to anneal lr over, or null"
-        _add(problems, positive_int_problem(cfg, "optim.anneal_steps", what))
-    if cfg.transfer.mode not in TRANSFER_LAYERS:
-        problems.append(
-            f"transfer.mode={cfg.transfer.mode}: expected {' or '.join(TRANSFER_LAYERS)}"
-        )
-    if cfg.transfer.normalize_fc2 not in NORMALIZE_FC2:
-        problems.append(
-            f"transfer.normalize_fc2={cfg.transfer.normalize_fc2}: expected auto, true or false"
-        )
-    _add(problems, square_avg_floor_problem(cfg), demo_coeff_problem(cfg), kl_target_problem(cfg))
-    pretraining = cfg.pretrain.name != "none"
-    if pretraining:
-        problems += pretrain_problems(cfg)
-    if game is None and (pretraining or (sil.enabled and sil.load_demos)):
-        _add(problems, _demo_problem(cfg))
-    _add(
-        problems,
-        device_problem("device", cfg.device),
-        device_problem("collector.device", cfg.collector.device),
-        *schema_problems(cfg),
-        run_dir_problem("run_dir", cfg.run_dir),
+    settings = _typed(cfg)
+    problems = settings.problems()
+    problems += found(
+        _given_network_problem(settings),
+        device_problem("device", settings.device),
+        device_problem("collector.device", settings.collector.device),
+        *logger_problems(settings.logger),
+        run_dir_problem("run_dir", settings.run_dir),
     )
     raise_problems(problems)
 
 
-def check_pretrain_settings(cfg: DictConfig) -> None:
+def check_pretrain_settings(cfg: Mapping[str, Any]) -> None:
     """Checks a pre-training config (``python -m torchrl_saev.pretrain``) before any work;
     creates its run directory. Raises :class:`SettingsError` listing every problem."""
-
-    problems = pretrain_problems(cfg)
-    game = game_problem(cfg)
-    if game is None and cfg.pretrain.name != "none":
-        _add(problems, _demo_problem(cfg))
-    _add(
-        problems,
+    settings = _typed(cfg)
+    problems = settings.pretrain_problems()
+    game = settings.game_problem()
+    problems += found(
+        _given_network_problem(settings),
         game,
-        device_problem("device", cfg.device),
-        *schema_problems(cfg, optional_logger=True),
-        run_dir_problem("resume" if cfg.get("resume") else "run_dir", run_dir_of(cfg)),
+        settings.demos_problem() if game is None and settings.pretraining else None,
+        device_problem("device", settings.device),
+        *logger_problems(settings.logger, optional=True),
+        run_dir_problem("resume" if settings.resume else "run_dir", run_dir_of(cfg)),
     )
     raise_problems(problems)

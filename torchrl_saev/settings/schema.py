@@ -20,7 +20,10 @@ from typing import Any
 from hydra.core.config_store import ConfigStore
 from omegaconf import MISSING, DictConfig, OmegaConf
 
+from torchrl_saev.data.selection import demo_episodes
+from torchrl_saev.envs.games import UnknownGameError, resolve_game
 from torchrl_saev.pretraining.config import PretrainSettings
+from torchrl_saev.pretraining.transfer import NORMALIZE_FC2, TRANSFER_LAYERS
 from torchrl_saev.return_space import ReturnSpace
 from torchrl_saev.training.config import (
     CollectorConfig,
@@ -31,7 +34,14 @@ from torchrl_saev.training.config import (
     LossConfig,
     OptimConfig,
     SILConfig,
+    choice_problem,
+    found,
+    positive_problem,
+    shown,
 )
+
+#: the ``pretrain`` options that pre-train (``none`` does not)
+PRETRAIN_OPTIONS = ("sl", "sl_v", "sl_v_ae", "ae")
 
 
 @dataclass(frozen=True)
@@ -85,8 +95,18 @@ class TransferSettings(HeadStartConfig):
 
     name: str = MISSING
     mode: str = "all"
-    # auto or a bool: OmegaConf 2.3 has no union of str and bool (checks.py names a bad one)
+    # auto or a bool: OmegaConf 2.3 has no union of str and bool (problems names a bad one)
     normalize_fc2: Any = "auto"
+
+    def problems(self, prefix: str = "transfer.") -> list[str]:
+        """Why this transfer cannot be made, one line each, with the head-start options'."""
+        return found(
+            choice_problem(f"{prefix}mode", self.mode, tuple(TRANSFER_LAYERS)),
+            None
+            if self.normalize_fc2 in NORMALIZE_FC2
+            else f"{prefix}normalize_fc2={self.normalize_fc2}: expected auto, true or false",
+            *super().problems(prefix),
+        )
 
 
 @dataclass(frozen=True)
@@ -129,6 +149,78 @@ class RunSettings:
     logger: LoggerConfig = field(default_factory=LoggerConfig)
     checkpoint: CheckpointSettings = field(default_factory=CheckpointSettings)
     demos: DemoSettings = field(default_factory=DemoSettings)
+
+    @property
+    def sil(self) -> SILConfig:
+        """``algo.sil`` as the learner's settings, off for an algo without SIL."""
+        sil = self.algo.sil
+        return sil.as_config() if isinstance(sil, SILSwitch) else sil
+
+    @property
+    def pretraining(self) -> bool:
+        return self.pretrain.name != "none"
+
+    def problems(self) -> list[str]:
+        """Why a training run cannot work with these settings, one ``<key>=<value>: ...``
+        line each, all found at once; each group checks its own keys, this what needs
+        two of them. What needs the machine (devices, files) is
+        :func:`torchrl_saev.settings.checks.check_settings`'."""
+        game = self.game_problem()
+        problems = found(
+            positive_problem("total_steps", self.total_steps, "agent steps to train"),
+            *self.eval.problems(),
+            *self.collector.problems(),
+            game,
+            *self.sil.problems(),
+            *self.optim.problems(),
+            *self.transfer.problems(),
+            self._floor_problem(),
+            self._demo_coeff_problem(),
+        )
+        if self.pretraining:
+            problems += self.pretrain_problems()
+        if game is None and (self.pretraining or (self.sil.enabled and self.sil.load_demos)):
+            problems += found(self.demos_problem())
+        return problems
+
+    def pretrain_problems(self) -> list[str]:
+        """The ``pretrain.*`` keys of a pre-training (``pretrain`` other than ``none``)."""
+        if not self.pretraining:
+            return [f"pretrain=none: choose a pre-training ({', '.join(PRETRAIN_OPTIONS)})"]
+        return self.pretrain.problems()
+
+    def game_problem(self) -> str | None:
+        try:
+            resolve_game(self.game)
+        except UnknownGameError as err:
+            return f"game={self.game}: {err}"
+        return None
+
+    def demos_problem(self) -> str | None:
+        try:
+            demo_episodes(self.game, self.demos.episodes)
+        except ValueError as err:
+            return f"demos.episodes={self.demos.episodes}: {err}"
+        return None
+
+    def _floor_problem(self) -> str | None:
+        steps = self.transfer.square_avg_floor_steps
+        if steps and isinstance(steps, int) and steps > 0 and self.optim.kind != "tf":
+            return (
+                f"transfer.square_avg_floor_steps={steps}: floors RMSpropTF's mean square; "
+                "needs optim.kind=tf"
+            )
+        return None
+
+    def _demo_coeff_problem(self) -> str | None:
+        """``transfer.demo_coeff`` learns from the demonstrations in SIL's memory D."""
+        coeff = self.transfer.demo_coeff
+        if coeff > 0 and not (self.sil.enabled and self.sil.load_demos):
+            return (
+                f"transfer.demo_coeff={shown(coeff)}: learns from the demonstrations in SIL's "
+                "memory; needs an algo with SIL and algo.sil.load_demos=true"
+            )
+        return None
 
     def return_space(self) -> ReturnSpace:
         """The learners' return space: ``loss.gamma``, ``algo.transformed``,

@@ -8,26 +8,25 @@ directly, e.g. ``TrainerConfig(run_dir="runs/x", total_steps=60_000)``.
 
 from __future__ import annotations
 
-from collections.abc import Callable, Mapping
-from dataclasses import asdict, dataclass, field, fields
+from collections.abc import Callable, Sequence
+from dataclasses import dataclass, field, fields
 from typing import Any
 
-from torchrl_saev.artefacts.run_dir import setting
+from torchrl_saev.artefacts.game_video import video_problem
 from torchrl_saev.loggers import LoggerSettings
 from torchrl_saev.training.collector import actors_per_worker
 
+#: ``optim.kind``: tf or torch (:data:`torchrl_saev.training.optim.OPTIMIZERS`)
+OPTIMIZER_KINDS = ("tf", "torch")
+#: ``algo.sil.mode``: a thread beside the A3C learner (the paper) or deterministic rounds
+SIL_MODES = ("async", "interleaved")
 
-def number_problem(
-    config: Mapping[str, Any],
-    key: str,
-    ok: Callable[[float], bool],
-    allowed: str,
-    *,
-    integer: bool = True,
+
+def value_problem(
+    key: str, value: Any, ok: Callable[[float], bool], allowed: str, *, integer: bool = True
 ) -> str | None:
-    """Why ``config``'s dotted ``key`` is not a number (an int if ``integer``) that
+    """Why ``value`` of the dotted ``key`` is not a number (an int if ``integer``) that
     satisfies ``ok``, as ``"<key>=<value>: <allowed>"``; None when it is."""
-    value = setting(config, key)
     kinds = int if integer else (int, float)
     # bool is an int in Python, but total_steps=true is a mistake
     if isinstance(value, bool) or not isinstance(value, kinds) or not ok(value):
@@ -35,36 +34,22 @@ def number_problem(
     return None
 
 
+def positive_problem(key: str, value: Any, what: str) -> str | None:
+    return value_problem(key, value, lambda v: v > 0, f"must be a positive integer ({what})")
+
+
+def choice_problem(key: str, value: Any, choices: Sequence[Any]) -> str | None:
+    if value in choices:
+        return None
+    return f"{key}={value}: expected {' or '.join(str(c) for c in choices)}"
+
+
 def shown(value: Any) -> Any:
     """``value`` as the user typed it: the schema makes ``optim.lr=0`` the float 0.0."""
     return int(value) if isinstance(value, float) and value.is_integer() else value
 
 
-def positive_int_problem(config: Mapping[str, Any], key: str, what: str) -> str | None:
-    return number_problem(config, key, lambda v: v > 0, f"must be a positive integer ({what})")
-
-
-def loop_problems(config: Mapping[str, Any]) -> list[str]:
-    """The keys the training loop itself reads (step counts, intervals, actor counts) in a
-    mapping shaped like ``conf/config.yaml``: the commands' composed config, or a
-    :class:`TrainerConfig`'s :meth:`~TrainerConfig.problems`."""
-    problems = [
-        positive_int_problem(config, "total_steps", "agent steps to train"),
-        # 0 would make the next testing step never move past the current one
-        positive_int_problem(config, "eval.interval", "agent steps between testing scores"),
-        positive_int_problem(config, "eval.steps", "agent steps of play per testing score"),
-        positive_int_problem(config, "collector.t_max", "steps per actor segment"),
-    ]
-    actors = positive_int_problem(config, "collector.num_actors", "A3C's actor-learners")
-    workers = positive_int_problem(config, "collector.num_workers", "processes of actors")
-    problems += [actors, workers]
-    if actors is None and workers is None:
-        try:
-            actors_per_worker(
-                setting(config, "collector.num_actors"), setting(config, "collector.num_workers")
-            )
-        except ValueError as err:
-            problems.append(str(err))
+def found(*problems: str | None) -> list[str]:
     return [p for p in problems if p]
 
 
@@ -88,6 +73,22 @@ class CollectorConfig:
     t_max: int = 20
     device: str = "cpu"
 
+    def problems(self, prefix: str = "collector.") -> list[str]:
+        """Why the actors cannot run so, one ``<prefix><key>=<value>: ...`` line each."""
+        actors = positive_problem(f"{prefix}num_actors", self.num_actors, "A3C's actor-learners")
+        workers = positive_problem(f"{prefix}num_workers", self.num_workers, "processes of actors")
+        problems = found(
+            positive_problem(f"{prefix}t_max", self.t_max, "steps per actor segment"),
+            actors,
+            workers,
+        )
+        if actors is None and workers is None:
+            try:
+                actors_per_worker(self.num_actors, self.num_workers)
+            except ValueError as err:
+                problems.append(str(err))
+        return problems
+
 
 @dataclass(frozen=True)
 class EvalConfig:
@@ -101,6 +102,32 @@ class EvalConfig:
     background: bool = True
     video: bool = False
 
+    def problems(self, prefix: str = "eval.") -> list[str]:
+        """Why testing cannot run so, one ``<prefix><key>=<value>: ...`` line each."""
+        return found(
+            # 0 would make the next testing step never move past the current one
+            positive_problem(
+                f"{prefix}interval", self.interval, "agent steps between testing scores"
+            ),
+            positive_problem(f"{prefix}steps", self.steps, "agent steps of play per testing score"),
+            positive_problem(
+                f"{prefix}num_envs", self.num_envs, "testing games played side by side"
+            ),
+            self.video_problem(prefix),
+        )
+
+    def video_problem(self, prefix: str = "eval.") -> str | None:
+        """Why ``video=true`` cannot record here, if it is set."""
+        if not self.video:
+            return None
+        if self.num_envs != 1:
+            return (
+                f"{prefix}video=true: records the one-env testing player, "
+                f"got {prefix}num_envs={self.num_envs} (set {prefix}num_envs=1)"
+            )
+        missing = video_problem()
+        return f"{prefix}video=true: {missing}" if missing else None
+
 
 @dataclass(frozen=True)
 class LoggerConfig(LoggerSettings):
@@ -109,6 +136,10 @@ class LoggerConfig(LoggerSettings):
     ``dir`` None: ``<run_dir>/logs``) and the agent steps between training log lines."""
 
     log_interval: int = 10_000
+
+    def logger_settings(self) -> LoggerSettings:
+        """The logger's own settings, without the training loop's ``log_interval``."""
+        return LoggerSettings(**{f.name: getattr(self, f.name) for f in fields(LoggerSettings)})
 
 
 @dataclass(frozen=True)
@@ -126,6 +157,29 @@ class OptimConfig:
     anneal_lr: bool = True
     anneal_steps: int | None = None
     compile_step: bool = True
+
+    def problems(self, prefix: str = "optim.") -> list[str]:
+        """Why this optimizer cannot be made, one ``<prefix><key>=<value>: ...`` line each."""
+        return found(
+            choice_problem(f"{prefix}kind", self.kind, OPTIMIZER_KINDS),
+            value_problem(f"{prefix}lr", self.lr, lambda v: v > 0, "must be > 0", integer=False),
+            value_problem(f"{prefix}eps", self.eps, lambda v: v > 0, "must be > 0", integer=False),
+            value_problem(
+                f"{prefix}alpha",
+                self.alpha,
+                lambda v: 0 <= v < 1,
+                "must be in [0, 1)",
+                integer=False,
+            ),
+            value_problem(
+                f"{prefix}momentum", self.momentum, lambda v: v >= 0, "must be >= 0", integer=False
+            ),
+            None
+            if self.anneal_steps is None
+            else positive_problem(
+                f"{prefix}anneal_steps", self.anneal_steps, "agent steps to anneal lr over, or null"
+            ),
+        )
 
 
 @dataclass(frozen=True)
@@ -159,6 +213,12 @@ class SILConfig:
     rounds_per_update: float = 0.05
     max_sample_ratio: float | None = None
     load_demos: bool = False
+
+    def problems(self, prefix: str = "algo.sil.") -> list[str]:
+        """Why this self-imitation learner cannot run, one line each."""
+        return found(
+            choice_problem(f"{prefix}mode", self.mode, SIL_MODES) if self.enabled else None
+        )
 
 
 @dataclass(frozen=True)
@@ -205,6 +265,46 @@ class HeadStartConfig:
     demo_decay_steps: int | None = None
     probe: ProbeConfig = field(default_factory=ProbeConfig)
 
+    def problems(self, prefix: str = "transfer.") -> list[str]:
+        """Why these options cannot run as set, one line each; what they need of the
+        other groups (the optimizer's kind, SIL's memory) is
+        :meth:`~torchrl_saev.settings.schema.RunSettings.problems`'."""
+        floor = self.square_avg_floor_steps
+        what = "agent steps of the floor under RMSProp's mean square"
+        return found(
+            positive_problem(f"{prefix}square_avg_floor_steps", floor, what) if floor else None,
+            None
+            if self.demo_coeff == 0
+            else value_problem(
+                f"{prefix}demo_coeff",
+                self.demo_coeff,
+                lambda v: v > 0,
+                "must be >= 0",
+                integer=False,
+            ),
+            self._kl_target_problem(prefix),
+        )
+
+    def _kl_target_problem(self, prefix: str) -> str | None:
+        """``kl_target`` adapts a KL penalty that starts at ``kl_coeff`` instead of
+        scheduling it."""
+        key, target = f"{prefix}kl_target", self.kl_target
+        if target is None:
+            return None
+        problem = value_problem(
+            key, target, lambda v: v > 0, "must be > 0 (or null)", integer=False
+        )
+        if problem:
+            return problem
+        if not self.kl_coeff:
+            return f"{key}={target}: adapts the KL penalty; set {prefix}kl_coeff > 0, its start"
+        if self.kl_decay_steps is not None:
+            return (
+                f"{key}={target}: adapts the coefficient that {prefix}kl_decay_steps="
+                f"{self.kl_decay_steps} would anneal; set one of them"
+            )
+        return None
+
 
 @dataclass(frozen=True)
 class TrainerConfig:
@@ -227,10 +327,10 @@ class TrainerConfig:
     config: dict[str, Any] = field(default_factory=dict)
 
     def problems(self) -> list[str]:
-        """Why the loop cannot run with these settings, one line per key
-        (:func:`loop_problems`); for callers that build it without the commands' checks."""
-        return loop_problems({f.name: _plain(getattr(self, f.name)) for f in fields(self)})
-
-
-def _plain(value: Any) -> Any:
-    return asdict(value) if hasattr(value, "__dataclass_fields__") else value
+        """Why the loop cannot run with these settings, one line per key; for callers
+        that build it without the commands' checks."""
+        return found(
+            positive_problem("total_steps", self.total_steps, "agent steps to train"),
+            *self.eval.problems(),
+            *self.collector.problems(),
+        )

@@ -17,14 +17,13 @@ import torch
 
 from torchrl_saev.compiled import CompiledFunction
 from torchrl_saev.optim import RMSpropTF
-from torchrl_saev.training.config import OptimConfig
+from torchrl_saev.training.config import OPTIMIZER_KINDS, OptimConfig
 
 log = logging.getLogger(__name__)
 
-OPTIMIZERS: dict[str, type[torch.optim.Optimizer]] = {
-    "tf": RMSpropTF,
-    "torch": torch.optim.RMSprop,
-}
+OPTIMIZERS: dict[str, type[torch.optim.Optimizer]] = dict(
+    zip(OPTIMIZER_KINDS, (RMSpropTF, torch.optim.RMSprop), strict=True)
+)
 
 
 def compiles_step(params: Sequence[torch.nn.Parameter], cfg: OptimConfig) -> bool:

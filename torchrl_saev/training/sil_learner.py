@@ -19,11 +19,11 @@ import torch
 from tensordict import TensorDict
 
 from torchrl_saev.objectives.common import total_loss
+from torchrl_saev.training.config import SIL_MODES
 from torchrl_saev.training.episodes import EpisodeQueue
 from torchrl_saev.training.shared_parameters import SharedParameters
 
 #: ``algo.sil.mode``: a thread beside the A3C learner (the paper) or deterministic rounds
-SIL_MODES = ("async", "interleaved")
 
 
 class SILLearner:
