@@ -37,6 +37,7 @@ import torch
 from hydra import compose, initialize_config_dir
 from torchrl.envs.utils import ExplorationType, set_exploration_type
 
+import torchrl_saev.settings.packaged_conf  # noqa: F401  (registers the configs' schema)
 from torchrl_saev import pretraining as pt
 from torchrl_saev.artefacts.checkpoint import load_checkpoint
 from torchrl_saev.data import AtariHumanDemos

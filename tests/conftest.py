@@ -7,6 +7,9 @@ from pathlib import Path
 
 import pytest
 
+# the configs' schema in Hydra's ConfigStore, for the tests that compose conf/ by its path
+import torchrl_saev.settings.packaged_conf  # noqa: F401
+
 # <repo>/../shared/atari_human_demo, i.e. /work/shared/atari_human_demo in the project's setup
 _DEFAULT_DEMO_ROOT = Path(__file__).resolve().parents[1].parent / "shared" / "atari_human_demo"
 

@@ -8,7 +8,7 @@ from pathlib import Path
 from hydra import compose, initialize_config_dir
 from hydra._internal.core_plugins.basic_sweeper import BasicSweeper
 from hydra.core.override_parser.overrides_parser import OverridesParser
-from omegaconf import open_dict
+from omegaconf import OmegaConf
 
 from torchrl_saev.reporting.runs import method_label
 
@@ -76,11 +76,11 @@ def test_the_authors_code_method_changes_the_four_differences_only():
     sil = code.algo.sil
     assert (sil.value_coeff, sil.minibatches, sil.min_count) == (0.01, 1, 64)
     assert code.loss.reward_shift == 1.89
-    # everything else is the paper's [SL+V] run
+    # everything else is the paper's [SL+V] run (plain: the schema's nodes keep their keys)
+    paper, code = (OmegaConf.to_container(cfg) for cfg in (paper, code))
     for cfg in (paper, code):
-        with open_dict(cfg):
-            for key in ("value_coeff", "minibatches", "min_count"):
-                cfg.algo.sil.pop(key)
-            cfg.loss.pop("reward_shift")
-            cfg.pop("pretrain")
+        for key in ("value_coeff", "minibatches", "min_count"):
+            cfg["algo"]["sil"].pop(key)
+        cfg["loss"].pop("reward_shift")
+        cfg.pop("pretrain")
     assert paper == code

@@ -164,7 +164,7 @@ class RunSettings:
         """Why a training run cannot work with these settings, one ``<key>=<value>: ...``
         line each, all found at once; each group checks its own keys, this what needs
         two of them. What needs the machine (devices, files) is
-        :func:`torchrl_saev.settings.checks.check_settings`'."""
+        :func:`torchrl_saev.settings.checks.check_settings`."""
         game = self.game_problem()
         problems = found(
             positive_problem("total_steps", self.total_steps, "agent steps to train"),

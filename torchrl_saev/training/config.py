@@ -268,7 +268,7 @@ class HeadStartConfig:
     def problems(self, prefix: str = "transfer.") -> list[str]:
         """Why these options cannot run as set, one line each; what they need of the
         other groups (the optimizer's kind, SIL's memory) is
-        :meth:`~torchrl_saev.settings.schema.RunSettings.problems`'."""
+        :meth:`~torchrl_saev.settings.schema.RunSettings.problems`."""
         floor = self.square_avg_floor_steps
         what = "agent steps of the floor under RMSProp's mean square"
         return found(
