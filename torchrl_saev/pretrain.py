@@ -34,13 +34,15 @@ from torchrl_saev.envs.games import resolve_game
 from torchrl_saev.pretraining import DemoSource, PretrainJob, run_pretraining
 from torchrl_saev.settings.checks import check_pretrain_settings, run_dir_of
 from torchrl_saev.settings.packaged_conf import CONFIG_PATH
+from torchrl_saev.settings.schema import RunSettings
 from torchrl_saev.settings.typed import typed_settings
 from torchrl_saev.training.resume import ResumeError
 
 
-def pretrain_job(cfg: DictConfig) -> PretrainJob:
-    """The pre-training ``cfg`` describes (its ``pretrain`` group is not ``none``)."""
-    settings = typed_settings(cfg)
+def pretrain_job(cfg: DictConfig, settings: RunSettings | None = None) -> PretrainJob:
+    """The pre-training ``cfg`` describes (its ``pretrain`` group is not ``none``);
+    ``settings``: its typed tree, if the command made it already."""
+    settings = settings or typed_settings(cfg)
     game = resolve_game(settings.game)
     demos = settings.demos
     return PretrainJob(
@@ -79,10 +81,10 @@ def stored_pretrain_config(cfg: DictConfig) -> DictConfig:
 def main(cfg: DictConfig) -> None:
     with reported_errors("pretrain"):
         cfg = stored_pretrain_config(cfg) if cfg.resume else cfg
-        check_pretrain_settings(cfg)
+        settings = check_pretrain_settings(cfg)
         # what publishing its network records: command, commit, machine
         record_start(RunDir(run_dir_of(cfg)).provenance)
-        print(run_pretraining(pretrain_job(cfg)))
+        print(run_pretraining(pretrain_job(cfg, settings)))
 
 
 if __name__ == "__main__":

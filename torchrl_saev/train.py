@@ -130,15 +130,17 @@ def atari_setup(settings: RunSettings) -> AtariSetup:
     )
 
 
-def transfer_pretrained(cfg: DictConfig, modules, space: ReturnSpace) -> list[str]:
+def transfer_pretrained(
+    cfg: DictConfig, settings: RunSettings, modules, space: ReturnSpace
+) -> list[str]:
     """Pre-trains (or reuses a cached pre-training) and copies its layers into ``modules``."""
-    if cfg.pretrain.name == "none":
+    if not settings.pretraining:
         return []
     from torchrl_saev.pretraining import run_pretraining
     from torchrl_saev.pretraining.published import network_record
     from torchrl_saev.pretraining.transfer import TransferError, load_pretrained
 
-    path = run_pretraining(pretrain_job(cfg))
+    path = run_pretraining(pretrain_job(cfg, settings))
     checkpoint = load_checkpoint(path)
     game = resolve_game(cfg.game)
     if checkpoint.get("game") != game:
@@ -189,14 +191,13 @@ def run(cfg: DictConfig):
 
     Raises :class:`~torchrl_saev.settings.errors.SettingsError` before any work if a setting
     cannot work."""
-    check_settings(cfg)
+    settings = check_settings(cfg)
     record_start(RunDir(cfg.run_dir).provenance)
     from torchrl_saev.training.atari_parts import build_modules, build_parts
     from torchrl_saev.training.shared_parameters import SharedParameters
     from torchrl_saev.training.trainer import Trainer
 
     torch.manual_seed(cfg.seed)
-    settings = typed_settings(cfg)
     setup = atari_setup(settings)
     config = trainer_config(cfg, settings)
     modules = build_modules(setup)
@@ -206,7 +207,9 @@ def run(cfg: DictConfig):
     if cfg.resume:
         trainer.resume(cfg.resume)
     else:
-        parts.extra_state["transferred"] = transfer_pretrained(cfg, modules, setup.return_space)
+        parts.extra_state["transferred"] = transfer_pretrained(
+            cfg, settings, modules, setup.return_space
+        )
         # pre-training seeds and draws from the global RNG only when it is not cached:
         # re-seed so that a run does not depend on whether the cache was hit
         torch.manual_seed(cfg.seed + 1)

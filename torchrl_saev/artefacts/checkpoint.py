@@ -10,7 +10,12 @@ TorchRL 0.15's ``torchrl.checkpoint`` does the same job with another format (a
 directory per checkpoint with a JSON manifest); this module keeps the one-file format so
 that every checkpoint written before keeps loading, the SIL memory beside it stays one
 memory-mapped file, and a full disk is named as such. What it adopts from TorchRL is the
-RNG state (:func:`rng_state`).
+RNG state (:func:`rng_state`). Its ``StopOnSignal`` (a SIGTERM turned into a checkpoint
+at the next loop boundary) is not used: a run checkpoints at its testing steps only (each
+checkpoint holds the policy its step's test plays, and a resume replays that test and
+rewinds the logs to it), so a stop between tests has no checkpoint to write. A SIGTERM
+ends a run as a kill does, and the same command continues it from its last testing step
+(``tests/test_train_faults.py``).
 
 Test hook: ``TORCHRL_SAEV_SLOW_WRITES=<seconds>`` makes every atomic write wait
 that long between writing its temp file and renaming it, so that a fault test can

@@ -111,8 +111,9 @@ def _given_network_problem(settings: RunSettings) -> str | None:
     return None
 
 
-def check_settings(cfg: Mapping[str, Any]) -> None:
-    """Checks a training config (``python -m torchrl_saev.train``) before any work.
+def check_settings(cfg: Mapping[str, Any]) -> RunSettings:
+    """Checks a training config (``python -m torchrl_saev.train``) before any work and
+    returns its typed tree, the one the command builds from.
 
     Creates ``run_dir`` (it must be writable). Raises :class:`SettingsError`
     listing every problem found.
@@ -127,11 +128,13 @@ def check_settings(cfg: Mapping[str, Any]) -> None:
         run_dir_problem("run_dir", settings.run_dir),
     )
     raise_problems(problems)
+    return settings
 
 
-def check_pretrain_settings(cfg: Mapping[str, Any]) -> None:
-    """Checks a pre-training config (``python -m torchrl_saev.pretrain``) before any work;
-    creates its run directory. Raises :class:`SettingsError` listing every problem."""
+def check_pretrain_settings(cfg: Mapping[str, Any]) -> RunSettings:
+    """Checks a pre-training config (``python -m torchrl_saev.pretrain``) before any work
+    and returns its typed tree; creates its run directory. Raises :class:`SettingsError`
+    listing every problem."""
     settings = _typed(cfg)
     problems = settings.pretrain_problems()
     game = settings.game_problem()
@@ -144,3 +147,4 @@ def check_pretrain_settings(cfg: Mapping[str, Any]) -> None:
         run_dir_problem("resume" if settings.resume else "run_dir", run_dir_of(cfg)),
     )
     raise_problems(problems)
+    return settings
