@@ -21,7 +21,6 @@ from torchrl_saev.settings.schema import (
     AlgoSettings,
     RunSettings,
     SILAlgoSettings,
-    SILSwitch,
     TransferSettings,
 )
 from torchrl_saev.settings.typed import ConfigError, typed_settings
@@ -97,8 +96,12 @@ def test_the_typed_tree_holds_the_librarys_dataclasses_with_the_papers_values(ga
     assert (space.gamma, space.transformed, space.clip_rewards) == (0.99, True, False)
 
     plain = typed_settings(composed("algo=a3c", "optim.lr=1"))
-    assert type(plain.algo) is AlgoSettings and plain.algo.sil == SILSwitch(enabled=False)
-    assert plain.algo.sil.as_config() == SILConfig(enabled=False)
+    assert type(plain.algo) is AlgoSettings and plain.algo.sil == {"enabled": False}
+    assert plain.sil == SILConfig(enabled=False)
+    # an experiment's SIL key composes with an algo without SIL (+sweep=fig1_baselines)
+    mspacman = typed_settings(composed("+exp=mspacman", "algo=a3c"))
+    assert mspacman.algo.sil == {"enabled": False, "load_demos": True}
+    assert mspacman.sil == SILConfig(enabled=False, load_demos=True)
     assert plain.optim.lr == 1.0 and isinstance(plain.optim.lr, float)
     assert plain.return_space().clip_rewards is True
 

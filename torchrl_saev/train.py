@@ -31,7 +31,7 @@ from torchrl_saev.reporting.curves import plot_run_scores
 from torchrl_saev.return_space import ReturnSpace
 from torchrl_saev.settings.checks import check_settings
 from torchrl_saev.settings.packaged_conf import CONFIG_PATH, conf_dir
-from torchrl_saev.settings.schema import RunSettings, SILSwitch
+from torchrl_saev.settings.schema import RunSettings
 from torchrl_saev.settings.typed import typed_settings
 from torchrl_saev.training.atari_parts import AtariSetup
 from torchrl_saev.training.config import ProbeConfig, TrainerConfig
@@ -113,13 +113,12 @@ def trainer_config(cfg: DictConfig, settings: RunSettings | None = None) -> Trai
 
 def atari_setup(settings: RunSettings) -> AtariSetup:
     """What the Atari parts of a run with these ``settings`` are built from."""
-    sil = settings.algo.sil
     return AtariSetup(
         game=resolve_game(settings.game),
         return_space=settings.return_space(),
         env=settings.env,
         loss=settings.loss,
-        sil=sil.as_config() if isinstance(sil, SILSwitch) else sil,
+        sil=settings.sil,
         eval=settings.eval,
         optim=settings.optim,
         # options beyond the paper; absent from configs stored before them: off

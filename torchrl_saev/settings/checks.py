@@ -82,9 +82,10 @@ def run_dir_problem(key: str, path: object) -> str | None:
     return None
 
 
-def checkpoint_setting_problem(settings: RunSettings) -> str | None:
+def checkpoint_setting_problem(cfg: Mapping[str, Any] | RunSettings) -> str | None:
     """Why ``pretrain.checkpoint`` (a file or a published network's short name) cannot
     start this run: missing, or :func:`~torchrl_saev.pretraining.cache.given_checkpoint_problem`."""
+    settings = cfg if isinstance(cfg, RunSettings) else _typed(cfg)
     given = str(settings.pretrain.checkpoint)
     path = published.resolve(given)
     if not path.is_file():

@@ -14,7 +14,7 @@ who builds them directly. The commands turn the composed config into these objec
 
 from __future__ import annotations
 
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, fields
 from typing import Any
 
 from hydra.core.config_store import ConfigStore
@@ -54,17 +54,6 @@ class LossSettings(LossConfig):
 
 
 @dataclass(frozen=True)
-class SILSwitch:
-    """``algo.sil`` of an algo without the self-imitation learner (a3c, a3ctb): only
-    ``enabled``, so that their composed config holds none of SIL's keys."""
-
-    enabled: bool = False
-
-    def as_config(self) -> SILConfig:
-        return SILConfig(enabled=self.enabled)
-
-
-@dataclass(frozen=True)
 class AlgoSettings:
     """``algo=a3c`` or ``a3ctb``: the A3C variant (clipped rewards or h-transformed
     returns) without SIL."""
@@ -74,7 +63,10 @@ class AlgoSettings:
     # as ReturnSpace.of_settings reads a stored config that lacks them
     transformed: bool = False
     clip_rewards: bool = False
-    sil: SILSwitch = field(default_factory=SILSwitch)
+    # only ``enabled`` is read (SIL off); untyped so that a3c/a3ctb's composed config holds
+    # none of SIL's keys, and an experiment that sets one (``+exp=mspacman``'s load_demos)
+    # still composes with them (``+sweep=fig1_baselines``)
+    sil: dict[str, Any] = field(default_factory=lambda: {"enabled": False})
 
 
 @dataclass(frozen=True)
@@ -152,9 +144,12 @@ class RunSettings:
 
     @property
     def sil(self) -> SILConfig:
-        """``algo.sil`` as the learner's settings, off for an algo without SIL."""
+        """``algo.sil`` as the learner's settings (an algo without SIL: its ``enabled``
+        and any SIL key it sets, the others SILConfig's defaults)."""
         sil = self.algo.sil
-        return sil.as_config() if isinstance(sil, SILSwitch) else sil
+        if isinstance(sil, SILConfig):
+            return sil
+        return SILConfig(**{f.name: sil[f.name] for f in fields(SILConfig) if f.name in sil})
 
     @property
     def pretraining(self) -> bool:

@@ -37,7 +37,7 @@ STORED_BEFORE = {("pretrain", "reconstruction_reduction"): "sum"}
 def typed_settings(config: Mapping[str, Any]) -> RunSettings:
     """``config`` as the typed tree of the schema: Hydra's composed config, or one stored
     in a run directory (``config.yaml``, a checkpoint), whose groups are typed by what
-    they hold (an algo with SIL settings is a ``SILAlgoSettings``) and whose keys added
+    they hold (an algo with SIL enabled is a ``SILAlgoSettings``) and whose keys added
     since it was written take the schema's defaults (:data:`STORED_BEFORE` where the
     run used another value). An unknown key or a value of the wrong type is a
     :class:`ConfigError` naming its full key."""
@@ -46,7 +46,9 @@ def typed_settings(config: Mapping[str, Any]) -> RunSettings:
         if isinstance(plain.get(group), dict):
             plain[group].setdefault(key, value)
     schema = writable(RunSettings)
-    sil = isinstance(plain.get("algo"), dict) and len(plain["algo"].get("sil") or {}) > 1
+    sil = isinstance(plain.get("algo"), dict) and bool(
+        (plain["algo"].get("sil") or {}).get("enabled")
+    )
     schema.algo = writable(SILAlgoSettings if sil else AlgoSettings)
     schema.pretrain = writable(PretrainSettings)
     schema.transfer = writable(TransferSettings)
