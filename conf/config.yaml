@@ -12,6 +12,9 @@ game: Pong
 seed: 0
 total_steps: 50_000_000     # agent steps (4 frames each), the paper's x-axis
 device: cpu                 # learner device; "cuda" when available
+precision: fp32             # the learners' arithmetic: fp32 (the paper's), or bf16 autocast of
+                            # their forward (fp32 weights, gradients and optimizer state;
+                            # torchrl_saev/models/precision.py) where the device has bf16 units
 resume: null                # a run directory to continue from; auto: run_dir's own checkpoint
                             # if it has one (a requeued or relaunched sweep job), else start
 run_dir: ${hydra:runtime.output_dir}

@@ -60,6 +60,7 @@ def pretrain_job(cfg: DictConfig, settings: RunSettings | None = None) -> Pretra
         input_size=settings.env.input_size,
         frame_stack=settings.env.frame_stack,
         device=settings.device,
+        precision=settings.precision,
         run_dir=str(run_dir_of(cfg)),
         logger=settings.logger.logger_settings(),
         config=OmegaConf.to_container(cfg, resolve=True),

@@ -101,6 +101,7 @@ def trainer_config(cfg: DictConfig, settings: RunSettings | None = None) -> Trai
         total_steps=s.total_steps,
         seed=s.seed,
         device=s.device,
+        precision=s.precision,
         name=f"{s.game} {s.algo.name}",
         collector=s.collector,
         eval=s.eval,
@@ -126,6 +127,7 @@ def atari_setup(settings: RunSettings) -> AtariSetup:
         seed=settings.seed,
         device=settings.device,
         actor_device=settings.collector.device,
+        precision=settings.precision,
     )
 
 

@@ -16,6 +16,7 @@ from torch import nn
 from torch.distributions import Categorical
 from torchrl.modules import ActorValueOperator, ProbabilisticActor, ValueOperator
 
+from torchrl_saev.models.precision import FullPrecisionLinear
 from torchrl_saev.models.same_padding import Conv2dSame
 
 #: Names of the network's layers, in order; transfer copies layers by these names.
@@ -75,8 +76,9 @@ class A3CNetwork(nn.Module):
     def __init__(self, num_actions: int, input_size: int = 88, frame_stack: int = 4):
         super().__init__()
         self.trunk = A3CTrunk(input_size, frame_stack)
-        self.fc2 = nn.Linear(self.trunk.fc1.out_features, num_actions)
-        self.fc3 = nn.Linear(self.trunk.fc1.out_features, 1)
+        # the heads compute in fp32 under a learner's bf16 autocast (models/precision.py)
+        self.fc2 = FullPrecisionLinear(self.trunk.fc1.out_features, num_actions)
+        self.fc3 = FullPrecisionLinear(self.trunk.fc1.out_features, 1)
         self.reset_parameters()
 
     def reset_parameters(self) -> None:

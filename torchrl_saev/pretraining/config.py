@@ -127,6 +127,8 @@ class PretrainJob:
     """One pre-training: :class:`PretrainSettings` on :class:`DemoSource`, its value head
     learning returns in ``return_space`` (the A3C learner's after transfer).
 
+    ``precision`` is the arithmetic of the loss's forward (``"fp32"``, the paper's, or
+    ``"bf16"``: :mod:`torchrl_saev.models.precision`); part of :meth:`key` when not fp32.
     ``run_dir`` holds its resumable ``pretrain/last.pt``; ``logger`` (``logger.*``, its
     ``dir`` by default ``<run_dir>/logs``) is the TorchRL logger of its ``pretrain``
     experiment (a null ``backend``: none); ``config`` is
@@ -141,6 +143,7 @@ class PretrainJob:
     input_size: int = 88
     frame_stack: int = 4
     device: str = "cpu"
+    precision: str = "fp32"
     run_dir: str = "."
     logger: LoggerSettings = field(default_factory=LoggerSettings)
     config: dict[str, Any] = field(default_factory=dict)
@@ -169,6 +172,8 @@ class PretrainJob:
             key["returns"] = self.return_space.cache_key()
         if self.demos.source is not None:  # absent for the public files: their keys stay
             key["source"] = self.demos.source
+        if self.precision != "fp32":  # absent for the paper's, so fp32 keys stay
+            key["precision"] = self.precision
         return key
 
     @property

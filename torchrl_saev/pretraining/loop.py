@@ -10,9 +10,12 @@ quantity the learner's critic regresses to.
 
 from __future__ import annotations
 
+import contextlib
 import logging
 import sys
 import time
+from collections.abc import Callable
+from contextlib import AbstractContextManager
 from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
@@ -31,6 +34,7 @@ from torchrl_saev.artefacts.checkpoint import (
 )
 from torchrl_saev.models import A3CModules, make_a3c_modules
 from torchrl_saev.models.decoder import make_decoder
+from torchrl_saev.models.precision import precision_autocast
 from torchrl_saev.objectives.common import total_loss
 from torchrl_saev.objectives.saev import SAEVLoss
 from torchrl_saev.pretraining.config import PretrainJob
@@ -44,13 +48,15 @@ _EVAL_CHUNK = 256
 
 @dataclass
 class Pretrainer:
-    """The network being pre-trained, its decoder (``None`` without reconstruction), the loss
-    and the Adam optimizer over the network's and the decoder's parameters."""
+    """The network being pre-trained, its decoder (``None`` without reconstruction), the loss,
+    the Adam optimizer over the network's and the decoder's parameters, and the context
+    the loss's forward runs in (:func:`~torchrl_saev.models.precision.precision_autocast`)."""
 
     modules: A3CModules
     decoder: Any
     loss: SAEVLoss
     optimizer: torch.optim.Optimizer
+    autocast: Callable[[], AbstractContextManager] = contextlib.nullcontext
 
 
 def build_pretrainer(job: PretrainJob, num_actions: int) -> Pretrainer:
@@ -72,12 +78,15 @@ def build_pretrainer(job: PretrainJob, num_actions: int) -> Pretrainer:
     if decoder is not None:
         params += list(decoder.parameters())
     optimizer = torch.optim.Adam(params, lr=p.lr, eps=p.eps, betas=p.betas)
-    return Pretrainer(modules, decoder, loss, optimizer)
+    return Pretrainer(
+        modules, decoder, loss, optimizer, precision_autocast(job.precision, job.device)
+    )
 
 
 def update_step(trainer: Pretrainer, batch: TensorDictBase) -> TensorDict:
     """One Adam step on a minibatch; returns the detached loss terms, ``loss`` and ``accuracy``."""
-    out = trainer.loss(batch)
+    with trainer.autocast():
+        out = trainer.loss(batch)
     loss = total_loss(out)
     trainer.optimizer.zero_grad(set_to_none=True)
     loss.backward()

@@ -26,12 +26,13 @@ import torch
 import torchrl_saev.pretraining.published as published
 from torchrl_saev.envs.games import resolve_game
 from torchrl_saev.loggers import logger_problems
+from torchrl_saev.models.precision import PRECISIONS, precision_problem
 from torchrl_saev.pretraining.cache import given_checkpoint_problem
 from torchrl_saev.settings.errors import SettingsError as SettingsError  # public here too
 from torchrl_saev.settings.errors import raise_problems
 from torchrl_saev.settings.schema import RunSettings
 from torchrl_saev.settings.typed import ConfigError, typed_settings
-from torchrl_saev.training.config import found
+from torchrl_saev.training.config import choice_problem, found
 
 
 def device_problem(key: str, value: object) -> str | None:
@@ -63,6 +64,14 @@ def device_problem(key: str, value: object) -> str | None:
             )
         return None
     return f"{key}={value}: device type {device.type!r} is not supported; use cpu, cuda[:n] or mps"
+
+
+def learner_device_problems(settings: RunSettings) -> tuple[str | None, str | None]:
+    """``device``'s problem, and on a usable device, whether it can run ``precision``."""
+    device = device_problem("device", settings.device)
+    if device is not None:
+        return device, None
+    return None, precision_problem("precision", settings.precision, settings.device)
 
 
 def run_dir_of(cfg: Mapping[str, Any]) -> Path:
@@ -123,7 +132,7 @@ def check_settings(cfg: Mapping[str, Any]) -> RunSettings:
     problems = settings.problems()
     problems += found(
         _given_network_problem(settings),
-        device_problem("device", settings.device),
+        *learner_device_problems(settings),
         device_problem("collector.device", settings.collector.device),
         *logger_problems(settings.logger),
         run_dir_problem("run_dir", settings.run_dir),
@@ -143,7 +152,8 @@ def check_pretrain_settings(cfg: Mapping[str, Any]) -> RunSettings:
         _given_network_problem(settings),
         game,
         settings.demos_problem() if game is None and settings.pretraining else None,
-        device_problem("device", settings.device),
+        choice_problem("precision", settings.precision, PRECISIONS),
+        *learner_device_problems(settings),
         *logger_problems(settings.logger, optional=True),
         run_dir_problem("resume" if settings.resume else "run_dir", run_dir_of(cfg)),
     )

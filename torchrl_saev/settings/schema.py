@@ -22,6 +22,7 @@ from omegaconf import MISSING, DictConfig, OmegaConf
 
 from torchrl_saev.data.selection import demo_episodes
 from torchrl_saev.envs.games import UnknownGameError, resolve_game
+from torchrl_saev.models.precision import PRECISIONS
 from torchrl_saev.pretraining.config import PretrainSettings
 from torchrl_saev.pretraining.transfer import NORMALIZE_FC2, TRANSFER_LAYERS
 from torchrl_saev.return_space import ReturnSpace
@@ -131,6 +132,7 @@ class RunSettings:
     seed: int = 0
     total_steps: int = MISSING
     device: str = "cpu"
+    precision: str = "fp32"
     resume: str | None = None
     run_dir: str = MISSING
     env: EnvConfig = field(default_factory=EnvConfig)
@@ -163,6 +165,7 @@ class RunSettings:
         game = self.game_problem()
         problems = found(
             positive_problem("total_steps", self.total_steps, "agent steps to train"),
+            choice_problem("precision", self.precision, PRECISIONS),
             *self.eval.problems(),
             *self.collector.problems(),
             game,

@@ -7,6 +7,7 @@ from collections.abc import Sequence
 import torch
 from tensordict import TensorDict, TensorDictBase
 
+from torchrl_saev.models.precision import precision_autocast
 from torchrl_saev.objectives.common import total_loss
 from torchrl_saev.training.shared_parameters import SharedParameters
 
@@ -20,6 +21,9 @@ class A3CLearner:
     A collector batch ``[num_actors, t_max]`` holds one segment per actor; each
     segment is its own update, as each of A3C's actor-learners would have made
     it, rather than one large synchronous (A2C) batch.
+
+    ``precision="bf16"`` runs the losses' forward under bf16 autocast on ``device``
+    (:mod:`torchrl_saev.models.precision`); the backward and the step are fp32's.
     """
 
     def __init__(
@@ -27,17 +31,22 @@ class A3CLearner:
         loss_module: torch.nn.Module,
         shared: SharedParameters,
         extra_losses: Sequence[torch.nn.Module] = (),
+        *,
+        precision: str = "fp32",
+        device: torch.device | str = "cpu",
     ):
         self.loss_module = loss_module
         self.shared = shared
         self.extra_losses = list(extra_losses)
+        self.autocast = precision_autocast(precision, device)
 
     def update(self, segment: TensorDictBase) -> TensorDict:
         """One update from a single segment ``[t_max]``; returns the detached losses."""
         with self.shared.lock:  # no other learner may step while our graph is alive
-            losses = self.loss_module(segment)
-            for extra in self.extra_losses:
-                losses.update(extra(segment))
+            with self.autocast():
+                losses = self.loss_module(segment)
+                for extra in self.extra_losses:
+                    losses.update(extra(segment))
             grad_norm = self.shared.apply(total_loss(losses))
         out = losses.detach()
         out["grad_norm"] = torch.tensor(grad_norm)

@@ -90,6 +90,7 @@ class AtariSetup:
     seed: int = 0
     device: str = "cpu"
     actor_device: str = "cpu"
+    precision: str = "fp32"
 
     def actors_env(self) -> AtariEnvMaker:
         """The actors' env: the learners' rewards, on the actors' device."""
@@ -159,6 +160,7 @@ def build_sil(setup: AtariSetup, modules: A3CModules, shared: SharedParameters) 
         device=setup.device,
         mode=sil.mode,
         extra_losses=[] if demo is None else [demo],
+        precision=setup.precision,
     )
 
 

@@ -14,6 +14,7 @@ from typing import Any
 
 from torchrl_saev.artefacts.game_video import video_problem
 from torchrl_saev.loggers import LoggerSettings
+from torchrl_saev.models.precision import PRECISIONS
 from torchrl_saev.training.collector import actors_per_worker
 
 #: ``optim.kind``: tf or torch (:data:`torchrl_saev.training.optim.OPTIMIZERS`)
@@ -318,6 +319,7 @@ class TrainerConfig:
     total_steps: int = 50_000_000
     seed: int = 0
     device: str = "cpu"
+    precision: str = "fp32"
     name: str = "train"
     collector: CollectorConfig = field(default_factory=CollectorConfig)
     eval: EvalConfig = field(default_factory=EvalConfig)
@@ -331,6 +333,7 @@ class TrainerConfig:
         that build it without the commands' checks."""
         return found(
             positive_problem("total_steps", self.total_steps, "agent steps to train"),
+            choice_problem("precision", self.precision, PRECISIONS),
             *self.eval.problems(),
             *self.collector.problems(),
         )

@@ -18,12 +18,11 @@ from collections.abc import Iterator, Sequence
 import torch
 from tensordict import TensorDict
 
+from torchrl_saev.models.precision import precision_autocast
 from torchrl_saev.objectives.common import total_loss
 from torchrl_saev.training.config import SIL_MODES
 from torchrl_saev.training.episodes import EpisodeQueue
 from torchrl_saev.training.shared_parameters import SharedParameters
-
-#: ``algo.sil.mode``: a thread beside the A3C learner (the paper) or deterministic rounds
 
 
 class SILLearner:
@@ -47,6 +46,8 @@ class SILLearner:
         extra_losses: loss modules on the learner's copy whose ``loss_*`` entries are
             added on the same minibatches (e.g. a
             :class:`~torchrl_saev.objectives.DemoSupervisedLoss`).
+        precision: ``"bf16"`` runs the losses' forward under bf16 autocast on ``device``
+            (:mod:`torchrl_saev.models.precision`); ``"fp32"``, the paper's, does not.
     """
 
     def __init__(
@@ -65,6 +66,7 @@ class SILLearner:
         device: torch.device | str = "cpu",
         mode: str = "async",
         extra_losses: Sequence[torch.nn.Module] = (),
+        precision: str = "fp32",
     ):
         if mode not in SIL_MODES:
             raise ValueError(f"SILLearner: mode={mode!r}; expected one of {SIL_MODES}")
@@ -81,6 +83,7 @@ class SILLearner:
         self.max_sample_ratio = max_sample_ratio
         self.rounds_per_update = rounds_per_update
         self.device = torch.device(device)
+        self.autocast = precision_autocast(precision, device)
         self._credit = 0.0
         self.samples = 0
         self.rounds = 0
@@ -115,9 +118,10 @@ class SILLearner:
 
     def _minibatch(self) -> TensorDict:
         batch = self.memory.sample(self.batch_size).to(self.device)
-        losses = self.loss_module(batch)
-        for extra in self.extra_losses:
-            losses.update(extra(batch))
+        with self.autocast():
+            losses = self.loss_module(batch)
+            for extra in self.extra_losses:
+                losses.update(extra(batch))
         grads = torch.autograd.grad(total_loss(losses), self.local_params, allow_unused=True)
         self.shared.apply_gradients(grads, source="sil")
         if self.memory.prioritized:

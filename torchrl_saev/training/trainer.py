@@ -117,7 +117,13 @@ class Trainer:
         if shared is None:
             shared = SharedParameters.from_config(parts.network.parameters(), config.optim)
         self.shared = shared
-        self.a3c = A3CLearner(parts.loss_module, shared, parts.extra_losses)
+        self.a3c = A3CLearner(
+            parts.loss_module,
+            shared,
+            parts.extra_losses,
+            precision=config.precision,
+            device=self.device,
+        )
         self.on_scores = on_scores
         self.step = 0
         self.next_eval = 0 if config.eval.at_start else config.eval.interval
