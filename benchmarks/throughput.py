@@ -17,7 +17,9 @@
   one core) and ``sil_loop_a3c_expected``, the A3C rate the SIL thread's own compute
   leaves: ``full_loop_steps_per_s * (1 - sil_compute_share)``.
 
-``--optim-kind`` (``tf`` or ``torch``) is the RMSProp of the learner and the full loop.
+``--optim-kind`` (``tf`` or ``torch``) is the RMSProp of the learner and the full loop,
+``--precision`` (``fp32`` or ``bf16``) their arithmetic, and the floor's
+(``benchmarks/precision.py`` compares the two on the learners alone).
 ``--compare-optim N`` measures only the learner and the optimizer step alone, with
 each kind, interleaved N times (the machine may be shared and its load drifts), and
 prints the best of N of each: ``learner_samples_per_s_{tf,torch}``,
@@ -46,6 +48,7 @@ from tensordict import TensorDict
 from torchrl_saev.envs import make_atari_env
 from torchrl_saev.functional import paper_value_transform
 from torchrl_saev.models import make_a3c_modules
+from torchrl_saev.models.precision import PRECISIONS, precision_autocast
 from torchrl_saev.objectives import TBA3CLoss
 from torchrl_saev.train import CONF_DIR, run
 from torchrl_saev.training.a3c_learner import A3CLearner
@@ -88,7 +91,7 @@ def fake_segment() -> TensorDict:
     )
 
 
-def learner_samples_per_s(updates: int, kind: str) -> float:
+def learner_samples_per_s(updates: int, kind: str, precision: str = "fp32") -> float:
     # each compiled step guards on its optimizer object, and the compiled versions of
     # torch's shared step wrapper are capped: forget the previous measurements' ones
     torch._dynamo.reset()
@@ -96,7 +99,9 @@ def learner_samples_per_s(updates: int, kind: str) -> float:
     loss = TBA3CLoss(modules.actor, modules.critic)
     loss.make_value_estimator(value_transform=paper_value_transform())
     learner = A3CLearner(
-        loss, SharedParameters.from_config(modules.network.parameters(), _optim_cfg(kind))
+        loss,
+        SharedParameters.from_config(modules.network.parameters(), _optim_cfg(kind)),
+        precision=precision,
     )
     segment = fake_segment()
     for _ in range(3):  # warm-up (and compilation of the optimizer step)
@@ -107,15 +112,18 @@ def learner_samples_per_s(updates: int, kind: str) -> float:
     return updates * T_MAX / (time.perf_counter() - start)
 
 
-def floor_samples_per_s(iterations: int) -> float:
+def floor_samples_per_s(iterations: int, precision: str = "fp32") -> float:
     network = make_a3c_modules(NUM_ACTIONS).network
     batch = torch.randint(0, 256, (T_MAX + 1, 4, 88, 88), dtype=torch.uint8)
+    autocast = precision_autocast(precision, "cpu")
     for _ in range(2):  # warm-up
-        logits, value = network(batch)
+        with autocast():
+            logits, value = network(batch)
         (logits.sum() + value.sum()).backward()
     start = time.perf_counter()
     for _ in range(iterations):
-        logits, value = network(batch)
+        with autocast():
+            logits, value = network(batch)
         (logits.sum() + value.sum()).backward()
     return iterations * T_MAX / (time.perf_counter() - start)
 
@@ -262,8 +270,10 @@ def sil_loop(steps: int, demo_root: str) -> dict:
     }
 
 
-def full_loop(steps: int, workers: int, optim_kind: str) -> dict:
-    windows, elapsed = full_loop_windows(steps, workers, optim_kind)
+def full_loop(steps: int, workers: int, optim_kind: str, precision: str = "fp32") -> dict:
+    windows, elapsed = full_loop_windows(
+        steps, workers, optim_kind, overrides=[f"precision={precision}"]
+    )
     rates = [rate for _, rate in windows]
     # the first window includes the actors' start-up
     steady = rates[1:] or rates
@@ -281,6 +291,12 @@ def main() -> None:
     parser.add_argument("--env-steps", type=int, default=3_000)
     parser.add_argument("--updates", type=int, default=100)
     parser.add_argument("--optim-kind", choices=sorted(OPTIMIZERS), default="tf")
+    parser.add_argument(
+        "--precision",
+        choices=PRECISIONS,
+        default="fp32",
+        help="the learners' (the full loop refuses bf16 where the CPU has no bf16 units)",
+    )
     parser.add_argument(
         "--sil",
         metavar="DEMO_ROOT",
@@ -301,11 +317,14 @@ def main() -> None:
     result = {
         "machine": machine,
         "optim_kind": args.optim_kind,
+        "precision": args.precision,
         "env_steps_per_s": env_steps_per_s(args.env_steps),
-        "learner_samples_per_s": learner_samples_per_s(args.updates, args.optim_kind),
-        "floor_samples_per_s": floor_samples_per_s(args.updates),
+        "learner_samples_per_s": learner_samples_per_s(
+            args.updates, args.optim_kind, args.precision
+        ),
+        "floor_samples_per_s": floor_samples_per_s(args.updates, args.precision),
     }
-    result.update(full_loop(args.steps, args.workers, args.optim_kind))
+    result.update(full_loop(args.steps, args.workers, args.optim_kind, args.precision))
     if args.sil:
         result.update(sil_loop(args.steps, args.sil))
         result["sil_round_s"] = sil_round_s(args.sil, rounds=5)
