@@ -339,6 +339,8 @@ def test_the_candidates_sweep_runs_each_to_300k_on_the_studys_protocol():
     assert sorted(swept) == CANDIDATES
     assert (cfg.total_steps, cfg.optim.anneal_steps) == (300_000, 50_000_000)
     assert (cfg.eval.interval, cfg.eval.steps, cfg.eval.num_envs) == (100_000, 25_000, 1)
+    # measured every 10k steps without observing each step (transfer.probe.updates)
+    assert (cfg.transfer.probe.interval, cfg.transfer.probe.updates) == (10_000, False)
 
 
 def test_the_demonstration_coefficient_follows_its_schedule():

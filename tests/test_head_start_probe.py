@@ -112,6 +112,27 @@ def test_a_row_measures_the_policy_and_each_learners_steps(tmp_path):
     assert probe.row(200)["a3c_steps"] == 0
 
 
+def test_without_updates_nothing_observes_the_steps_and_a_row_holds_the_policy(tmp_path):
+    network, shared, states, full = make_probe(tmp_path)
+    names = [n for n, _ in network.named_parameters()]
+    lean = HeadStartProbe(network, shared, names, states, tmp_path / "lean.csv", 100, updates=False)
+    lean.attach()
+    assert shared.observers == [full.observe]  # the lean probe copies no parameters
+    shared.apply_gradients([torch.full_like(p, 0.5) for p in shared.params], source="a3c")
+    expected = {k: v for k, v in full.row(100).items() if k in lean.columns()}
+    assert lean.columns() == [
+        "step",
+        "entropy",
+        "kl",
+        "demo_accuracy",
+        "eff_step_q05",
+        "eff_step_q50",
+        "eff_step_q95",
+    ]
+    assert lean.row(100) == expected
+    assert expected["kl"] > 0
+
+
 def test_rows_go_to_the_csv_every_interval_and_a_resume_rewinds_them(tmp_path):
     network, shared, states, probe = make_probe(tmp_path, interval=100)
     for step in (0, 40, 80, 120, 160, 200, 240, 320):

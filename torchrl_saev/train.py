@@ -265,6 +265,7 @@ def head_start_probe(
         RunDir(cfg.run_dir).head_start,
         probe.interval,
         reference_logp=parts.extra_state.get("probe_reference_logp"),
+        updates=probe.updates,
     )
     parts.extra_state["probe_reference_logp"] = made.reference_logp
     return made

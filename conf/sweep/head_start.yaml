@@ -23,3 +23,9 @@ eval:
   steps: 25_000
   num_envs: 1
 resume: auto
+# the candidates' entropy, KL from the transferred policy and demo accuracy every 10k steps,
+# without the per-learner norms (they copy the parameters at every step and slow the run)
+transfer:
+  probe:
+    interval: 10_000
+    updates: false

@@ -27,3 +27,6 @@ probe:
                             # entropy, KL to the start policy, demo accuracy, per-learner update
                             # norms, RMSProp's step sizes); null: off. It slows the run
   states: 512               # demonstration states they are measured on
+  updates: true             # also each learner's update norms per layer, which copies the
+                            # parameters at every step; false: the policy's measurements and
+                            # RMSProp's step sizes only, at no cost between rows

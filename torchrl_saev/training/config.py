@@ -225,10 +225,13 @@ class SILConfig:
 @dataclass(frozen=True)
 class ProbeConfig:
     """``transfer.probe.*``: the head-start measurements (``head_start.csv``) every
-    ``interval`` agent steps (``None``: off) on ``states`` demonstration states."""
+    ``interval`` agent steps (``None``: off) on ``states`` demonstration states; with
+    ``updates`` false, the policy's measurements and RMSProp's step sizes only, without
+    the per-learner update norms (which copy the parameters at every step)."""
 
     interval: int | None = None
     states: int = 512
+    updates: bool = True
 
 
 @dataclass(frozen=True)

@@ -13,9 +13,12 @@ Every ``interval`` agent steps the probe writes one row of ``<run_dir>/head_star
   sample of the parameters (one state for both learners: they share it). That is TF1's
   step (``optim.kind=tf``); torch's RMSprop divides by ``sqrt(ms) + eps`` instead.
 
-It observes the steps of :class:`~torchrl_saev.training.shared_parameters.SharedParameters`,
-which then copy the parameters before each step: a probed run is slower, so its
-agent steps/s and SIL share are not those of an unprobed run.
+For the per-learner norms it observes the steps of
+:class:`~torchrl_saev.training.shared_parameters.SharedParameters`, which then copy the
+parameters before each step: such a probed run is slower, so its agent steps/s and SIL
+share are not those of an unprobed run. With ``updates=False`` (``transfer.probe.updates``)
+the probe measures only the policy and RMSProp's step sizes, once per row: a few
+forward passes every ``interval`` steps, nothing per step.
 """
 
 from __future__ import annotations
@@ -65,6 +68,8 @@ class HeadStartProbe:
             network's now).
         path: the CSV file.
         interval: agent steps between rows.
+        updates: whether to measure each learner's steps (observing every step); without
+            them a row holds the policy's measurements and the step quantiles only.
     """
 
     def __init__(
@@ -76,6 +81,7 @@ class HeadStartProbe:
         path: str | Path,
         interval: int,
         reference_logp: torch.Tensor | None = None,
+        updates: bool = True,
     ):
         if len(names) != len(shared.params):
             raise ValueError(f"{len(names)} names for {len(shared.params)} shared parameters")
@@ -86,6 +92,7 @@ class HeadStartProbe:
         self.states = states
         self.path = Path(path)
         self.interval = interval
+        self.updates = updates
         if reference_logp is None:
             reference_logp = self._logits().log_softmax(-1)
         self.reference_logp = reference_logp.to(states.device)
@@ -107,7 +114,8 @@ class HeadStartProbe:
         self._sums: dict[tuple[str, str, str], float] = defaultdict(float)
 
     def attach(self) -> None:
-        self.shared.observers.append(self.observe)
+        if self.updates:
+            self.shared.observers.append(self.observe)
 
     def observe(self, record: StepRecord) -> None:
         """Adds one step's per-layer gradient and change norms (called under the lock)."""
@@ -148,7 +156,7 @@ class HeadStartProbe:
             values: dict[str, float] = {"step": step}
             values.update(policy_stats(self._logits(), self.reference_logp, self.states["action"]))
             values.update(self.step_quantiles())
-            for source in SOURCES:
+            for source in SOURCES if self.updates else ():
                 steps = self._steps[source]
                 values[f"{source}_steps"] = steps
                 for layer in self.layer_names:
@@ -163,7 +171,7 @@ class HeadStartProbe:
     def columns(self) -> list[str]:
         names = ["step", "entropy", "kl", "demo_accuracy"]
         names += [f"eff_step_q{int(q * 100):02d}" for q in QUANTILES]
-        for source in SOURCES:
+        for source in SOURCES if self.updates else ():
             names.append(f"{source}_steps")
             for layer in self.layer_names:
                 names += [f"{source}_{kind}_{layer}" for kind in ("grad", "update", "step")]
