@@ -229,6 +229,17 @@ def test_bf16_is_refused_in_one_line_where_the_cpu_has_no_bf16_units(monkeypatch
     assert precision_problem("precision", "bf16", "cpu") is None
 
 
+def test_bf16_is_refused_on_a_gpu_without_native_bf16(monkeypatch):
+    monkeypatch.setattr(torch.cuda, "is_available", lambda: True)
+    monkeypatch.setattr(torch.cuda, "get_device_name", lambda *a: "Tesla T4")
+    monkeypatch.setattr(torch.cuda, "is_bf16_supported", lambda including_emulation: False)
+    assert precision_problem("precision", "bf16", "cuda:0") == (
+        "precision=bf16: Tesla T4 has no native bf16; use precision=fp32"
+    )
+    monkeypatch.setattr(torch.cuda, "is_bf16_supported", lambda including_emulation: True)
+    assert precision_problem("precision", "bf16", "cuda") is None
+
+
 def config(tmp_path, *overrides):
     with initialize_config_dir(config_dir=CONF_DIR, version_base=None):
         return compose(

@@ -76,8 +76,10 @@ def precision_problem(key: str, precision: object, device: object) -> str | None
             )
         return None
     if device_type == "cuda":
-        native = torch.cuda.is_bf16_supported(including_emulation=False)
-        if torch.cuda.is_available() and not native:
+        # no CUDA device at all is the device's own problem (checks.device_problem)
+        if torch.cuda.is_available() and not torch.cuda.is_bf16_supported(
+            including_emulation=False
+        ):
             return f"{key}=bf16: {torch.cuda.get_device_name()} has no native bf16; use {key}=fp32"
         return None
     return f"{key}=bf16: on {device_type} only fp32 is supported; use {key}=fp32"
