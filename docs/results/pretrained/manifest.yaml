@@ -44,3 +44,26 @@ MsPacman_sl_v_s0:
   step0_score: 475.2
   step0_games: 42
   step0_test: 25,000 agent steps, 1 env, seed 10000
+Pong_sl_v_s0:
+  file: Pong_sl_v_s0.pt
+  game: Pong
+  variant: '[SL+V]'
+  pretraining: sl_v
+  updates: 50000
+  cache_key: d57c350cabcc210a
+  return_space:
+    gamma: 0.99
+    transformed: true
+    clip_rewards: false
+    reward_shift: 0.0
+  wall_time_s: 4172
+  accuracy: 0.9531
+  command: python -m torchrl_saev.pretrain game=Pong +method=sl_v_all seed=0 demos.root=/work/shared/atari_human_demo
+    demos.download=false run_dir=/work/runs_pre3/Pong_sl_v_s0
+  commit: f202244416bf5f32dc1464a6e1a7b617dd199edc
+  machine: 2 cores, AMD EPYC
+  size_bytes: 16195263
+  sha256: d3fc0ddd6e24c97126568ce07e5b10e0c0c0fb6aecdb8bb0cd7034459b854422
+  step0_score: -17.5
+  step0_games: 13
+  step0_test: 25,000 agent steps, 1 env, seed 10000
