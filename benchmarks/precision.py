@@ -24,10 +24,9 @@ import argparse
 import json
 import platform
 import statistics
-import time
-from collections.abc import Callable
 
 import torch
+from pretrain import rate  # benchmarks/ is on sys.path: it is this script's directory
 from tensordict import TensorDict
 
 from torchrl_saev.models import make_a3c_modules
@@ -100,16 +99,6 @@ def saev_loss(modules, variant: str) -> tuple[SAEVLoss, list[torch.nn.Parameter]
     return loss, params + ([] if decoder is None else list(decoder.parameters()))
 
 
-def per_second(step: Callable[[], object], seconds: float, warmup: int = 2) -> float:
-    for _ in range(warmup):
-        step()
-    count, start = 0, time.perf_counter()
-    while time.perf_counter() - start < seconds:
-        step()
-        count += 1
-    return count / (time.perf_counter() - start)
-
-
 def speeds(precision: str, device: str, seconds: float) -> dict[str, float]:
     out = {}
     modules = make_a3c_modules(NUM_ACTIONS, device=device)
@@ -117,7 +106,7 @@ def speeds(precision: str, device: str, seconds: float) -> dict[str, float]:
     shared = SharedParameters.from_config(modules.network.parameters(), optim)
     learner = A3CLearner(a3c_loss(modules), shared, precision=precision, device=device)
     data = segment(device)
-    out["a3c_samples_per_s"] = T_MAX * per_second(lambda: learner.update(data), seconds)
+    out["a3c_samples_per_s"] = T_MAX * rate(lambda: learner.update(data), seconds)
 
     sil = SILLoss(modules.actor, modules.critic)
     batch = demo_batch(512, device)
@@ -128,14 +117,14 @@ def speeds(precision: str, device: str, seconds: float) -> dict[str, float]:
             losses = sil(batch)
         total_loss(losses).backward()
 
-    out["sil_samples_per_s"] = 512 * per_second(sil_step, seconds, warmup=1)
+    out["sil_samples_per_s"] = 512 * rate(sil_step, seconds, warmup=1)
     for variant in VARIANTS:
         modules = make_a3c_modules(NUM_ACTIONS, device=device)
         loss, params = saev_loss(modules, variant)
         trainer = Pretrainer(modules, None, loss, torch.optim.Adam(params, lr=5e-4), autocast)
         minibatch = demo_batch(32, device)
-        rate = per_second(lambda t=trainer, b=minibatch: update_step(t, b), seconds)
-        out[f"pretrain_{variant}_updates_per_s"] = rate
+        step = rate(lambda t=trainer, b=minibatch: update_step(t, b), seconds)
+        out[f"pretrain_{variant}_updates_per_s"] = step
     return out
 
 

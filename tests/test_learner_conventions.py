@@ -59,13 +59,14 @@ class OneBatchMemory:
         return TensorDict({"is_demo": torch.zeros(n, dtype=torch.bool)}, batch_size=[n])
 
 
-def sil_learner(mode: str, extra: bool = False):
+def sil_learner(mode: str, extra: bool = False, loss=TwoTermLoss, **options):
+    """A SIL learner stepping one weight with SGD on ``loss(its copy of the weight)``."""
     weight = nn.Parameter(torch.zeros(2))
     local = copy.deepcopy(weight)
     shared = SharedParameters([weight], torch.optim.SGD([weight], lr=0.1), None)
     sil = SILLearner(
         OneBatchMemory(),
-        TwoTermLoss(local),
+        loss(local),
         shared,
         EpisodeQueue(),
         [local],
@@ -75,6 +76,7 @@ def sil_learner(mode: str, extra: bool = False):
         rounds_per_update=1.0,
         mode=mode,
         extra_losses=[ExtraLoss(local)] if extra else (),
+        **options,
     )
     return sil, weight
 

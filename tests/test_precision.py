@@ -3,12 +3,11 @@ fp32, close to fp32's losses and gradients; refused where the device has no bf16
 
 from __future__ import annotations
 
-import copy
-
 import pytest
 import torch
 from hydra import compose, initialize_config_dir
 from tensordict import TensorDict
+from test_learner_conventions import sil_learner
 from torch import nn
 
 from torchrl_saev.models import make_a3c_modules
@@ -23,9 +22,7 @@ from torchrl_saev.settings.checks import SettingsError, check_pretrain_settings,
 from torchrl_saev.train import CONF_DIR
 from torchrl_saev.training.a3c_learner import A3CLearner
 from torchrl_saev.training.config import TrainerConfig
-from torchrl_saev.training.episodes import EpisodeQueue
 from torchrl_saev.training.shared_parameters import SharedParameters
-from torchrl_saev.training.sil_learner import SILLearner
 
 AMD = {"cpu_name": "AMD EPYC", "avx512_bf16": False, "amx_bf16": False}
 SAPPHIRE_RAPIDS = {"cpu_name": "Intel Xeon", "avx512_bf16": True, "amx_bf16": True}
@@ -158,16 +155,6 @@ class AutocastSpy(nn.Module):
         return TensorDict({"loss_spy": self.weight.sum()}, batch_size=[])
 
 
-class OneBatchMemory:
-    prioritized = False
-
-    def __len__(self):
-        return 10_000
-
-    def sample(self, n):
-        return TensorDict({"is_demo": torch.zeros(n, dtype=torch.bool)}, batch_size=[n])
-
-
 @pytest.mark.parametrize("precision", ["fp32", "bf16"])
 def test_each_learner_runs_its_forward_in_its_precision_and_steps_in_fp32(precision):
     weight = nn.Parameter(torch.zeros(2))
@@ -175,23 +162,11 @@ def test_each_learner_runs_its_forward_in_its_precision_and_steps_in_fp32(precis
     a3c = AutocastSpy(weight)
     A3CLearner(a3c, shared, precision=precision).update(TensorDict({}, batch_size=[20]))
 
-    local = copy.deepcopy(weight)
-    sil = AutocastSpy(local)
-    learner = SILLearner(
-        OneBatchMemory(),
-        sil,
-        shared,
-        EpisodeQueue(),
-        [local],
-        batch_size=4,
-        minibatches=1,
-        min_size=1,
-        mode="interleaved",
-        precision=precision,
-    )
+    learner, sil_weight = sil_learner("interleaved", loss=AutocastSpy, precision=precision)
     learner.begin()
     learner.after_a3c_update(samples=20, updates=1)
     learner.end()
+    sil = learner.loss_module
 
     pre_weight = nn.Parameter(torch.zeros(2))
     pre = AutocastSpy(pre_weight)
@@ -201,10 +176,10 @@ def test_each_learner_runs_its_forward_in_its_precision_and_steps_in_fp32(precis
         TensorDict({}, batch_size=[32]),
     )
     assert a3c.seen == sil.seen == pre.seen == [precision == "bf16"]
-    # the steps themselves: one SGD step of each learner on fp32 weights
-    assert weight.dtype == pre_weight.dtype == torch.float32
-    assert weight.tolist() == pytest.approx([-0.2, -0.2])
-    assert pre_weight.tolist() == pytest.approx([-0.1, -0.1])
+    # the steps themselves: one SGD step of each learner on its fp32 weight
+    for stepped in (weight, sil_weight, pre_weight):
+        assert stepped.dtype == torch.float32
+        assert stepped.tolist() == pytest.approx([-0.1, -0.1])
 
 
 def test_an_unknown_precision_is_refused_by_each_entry():
