@@ -26,13 +26,13 @@ import torch
 import torchrl_saev.pretraining.published as published
 from torchrl_saev.envs.games import resolve_game
 from torchrl_saev.loggers import logger_problems
-from torchrl_saev.models.precision import PRECISIONS, precision_problem
+from torchrl_saev.models.precision import precision_problem
 from torchrl_saev.pretraining.cache import given_checkpoint_problem
 from torchrl_saev.settings.errors import SettingsError as SettingsError  # public here too
 from torchrl_saev.settings.errors import raise_problems
 from torchrl_saev.settings.schema import RunSettings
 from torchrl_saev.settings.typed import ConfigError, typed_settings
-from torchrl_saev.training.config import choice_problem, found
+from torchrl_saev.training.config import found
 
 
 def device_problem(key: str, value: object) -> str | None:
@@ -146,13 +146,9 @@ def check_pretrain_settings(cfg: Mapping[str, Any]) -> RunSettings:
     and returns its typed tree; creates its run directory. Raises :class:`SettingsError`
     listing every problem."""
     settings = _typed(cfg)
-    problems = settings.pretrain_problems()
-    game = settings.game_problem()
+    problems = settings.pretrain_problems() + settings.input_problems(settings.pretraining)
     problems += found(
         _given_network_problem(settings),
-        game,
-        settings.demos_problem() if game is None and settings.pretraining else None,
-        choice_problem("precision", settings.precision, PRECISIONS),
         *learner_device_problems(settings),
         *logger_problems(settings.logger, optional=True),
         run_dir_problem("resume" if settings.resume else "run_dir", run_dir_of(cfg)),

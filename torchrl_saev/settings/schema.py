@@ -162,13 +162,10 @@ class RunSettings:
         line each, all found at once; each group checks its own keys, this what needs
         two of them. What needs the machine (devices, files) is
         :func:`torchrl_saev.settings.checks.check_settings`."""
-        game = self.game_problem()
         problems = found(
             positive_problem("total_steps", self.total_steps, "agent steps to train"),
-            choice_problem("precision", self.precision, PRECISIONS),
             *self.eval.problems(),
             *self.collector.problems(),
-            game,
             *self.sil.problems(),
             *self.optim.problems(),
             *self.transfer.problems(),
@@ -177,9 +174,18 @@ class RunSettings:
         )
         if self.pretraining:
             problems += self.pretrain_problems()
-        if game is None and (self.pretraining or (self.sil.enabled and self.sil.load_demos)):
-            problems += found(self.demos_problem())
-        return problems
+        reads_demos = self.pretraining or (self.sil.enabled and self.sil.load_demos)
+        return problems + self.input_problems(demos=reads_demos)
+
+    def input_problems(self, demos: bool) -> list[str]:
+        """What both commands check alike: ``game``, ``precision`` and, where the run reads
+        them (``demos``), the demonstrations of ``demos.episodes``."""
+        game = self.game_problem()
+        return found(
+            game,
+            choice_problem("precision", self.precision, PRECISIONS),
+            self.demos_problem() if demos and game is None else None,
+        )
 
     def pretrain_problems(self) -> list[str]:
         """The ``pretrain.*`` keys of a pre-training (``pretrain`` other than ``none``)."""
