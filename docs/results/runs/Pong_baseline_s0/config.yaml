@@ -67,7 +67,7 @@ game: Pong
 seed: 0
 total_steps: 1000000
 device: cpu
-resume: null
+resume: /work/runs_train3/Pong_baseline_s0
 run_dir: /work/runs_train3/Pong_baseline_s0
 env:
   input_size: 88
