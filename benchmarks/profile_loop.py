@@ -15,7 +15,7 @@ under ``py-spy record --idle --threads --subprocesses``, then prints one JSON ob
   their ratio ``learner_vs_floor_in_loop``;
 - ``top_self``: the functions where the learner process's threads spend their own time.
 
-py-spy is not a dependency of the library: ``pip install py-spy``. Run it alone on the
+py-spy comes with ``pip install -e '.[bench]'``. Run it alone on the
 machine; the sampling itself costs the loop a few percent.
 """
 
@@ -23,6 +23,7 @@ from __future__ import annotations
 
 import argparse
 import json
+import os
 import re
 import shutil
 import subprocess
@@ -48,8 +49,11 @@ FRAME = re.compile(r"^(?P<func>.+) \((?P<file>[^()]*):(?P<line>\d+)\)$")
 
 def record(steps: int, rate: int, overrides: Iterable[str], out: Path) -> Path:
     """Samples ``steps`` agent steps of the loop at ``rate`` Hz into ``out/loop.txt``."""
-    if shutil.which("py-spy") is None:
-        raise SystemExit("py-spy is not installed: pip install py-spy")
+    # the venv's bin first: the benchmark may run as .venv/bin/python without activation
+    search = os.pathsep.join([str(Path(sys.executable).parent), os.environ.get("PATH", "")])
+    py_spy = shutil.which("py-spy", path=search)
+    if py_spy is None:
+        raise SystemExit("py-spy is not installed: pip install -e '.[bench]'")
     raw = out / "loop.txt"
     command = [
         sys.executable,
@@ -66,7 +70,7 @@ def record(steps: int, rate: int, overrides: Iterable[str], out: Path) -> Path:
         "logger.log_interval=2000",
         *overrides,
     ]
-    spy = ["py-spy", "record", "--idle", "--threads", "--subprocesses", "--format", "raw"]
+    spy = [py_spy, "record", "--idle", "--threads", "--subprocesses", "--format", "raw"]
     spy += ["--rate", str(rate), "--output", str(raw), "--", *command]
     subprocess.run(spy, check=True, stdout=subprocess.DEVNULL)
     return raw
