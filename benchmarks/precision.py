@@ -167,19 +167,23 @@ def all_errors(device: str) -> dict[str, dict[str, float]]:
     return out
 
 
+def cpu_facts() -> dict:
+    """The CPU, torch's threads and version, and whether the CPU has native bf16."""
+    capabilities = torch.cpu.get_capabilities()
+    return {
+        "machine": f"{capabilities.get('cpu_name') or platform.processor()}, "
+        f"{torch.get_num_threads()} threads, torch {torch.__version__}",
+        "cpu_bf16_units": any(capabilities.get(f) for f in CPU_BF16_FEATURES),
+    }
+
+
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--seconds", type=float, default=5.0, help="per speed measurement")
     parser.add_argument("--repeats", type=int, default=2)
     parser.add_argument("--device", default="cpu")
     args = parser.parse_args()
-    capabilities = torch.cpu.get_capabilities()
-    result: dict = {
-        "machine": f"{capabilities.get('cpu_name') or platform.processor()}, "
-        f"{torch.get_num_threads()} threads, torch {torch.__version__}",
-        "device": args.device,
-        "cpu_bf16_units": any(capabilities.get(f) for f in CPU_BF16_FEATURES),
-    }
+    result: dict = {**cpu_facts(), "device": args.device}
     if args.device.startswith("cuda"):
         result["gpu"] = torch.cuda.get_device_name(args.device)
     runs: dict[str, list[dict[str, float]]] = {p: [] for p in PRECISIONS}
