@@ -15,6 +15,14 @@ under ``py-spy record --idle --threads --subprocesses``, then prints one JSON ob
   their ratio ``learner_vs_floor_in_loop``;
 - ``top_self``: the functions where the learner process's threads spend their own time.
 
+``--learner UPDATES`` profiles the learner alone instead (``throughput.learner_samples_per_s``:
+A3CLearner updates of one 20-step segment, as in the loop, nothing else running), per line
+of ``A3CLearner.update``, ``SharedParameters.apply``/``apply_gradients`` and
+``TBA3CLoss.forward``, with its samples/s against the floor on the same threads.
+
+Both give the floor with torch's threads and with one: in the loop the collector's worker
+takes most of one core, so the learner's intra-op threads share it.
+
 py-spy comes with ``pip install -e '.[bench]'``. Run it alone on the
 machine; the sampling itself costs the loop a few percent.
 """
@@ -34,6 +42,7 @@ from collections.abc import Iterable
 from pathlib import Path
 
 import throughput
+import torch
 
 #: the functions whose lines are broken down (py-spy's frame name, file suffix)
 BROKEN_DOWN = (
@@ -41,21 +50,40 @@ BROKEN_DOWN = (
     ("A3CLearner.update", "training/a3c_learner.py"),
     ("SharedParameters.apply", "training/shared_parameters.py"),
 )
+#: those of the learner alone
+LEARNER_BROKEN_DOWN = (
+    ("A3CLearner.update", "training/a3c_learner.py"),
+    ("SharedParameters.apply", "training/shared_parameters.py"),
+    ("SharedParameters.apply_gradients", "training/shared_parameters.py"),
+    ("TBA3CLoss.forward", "objectives/tba3c.py"),
+)
 #: the lines of ``Trainer._train`` a run passes once (start, the last test and checkpoint,
 #: the end); a short profiled run would otherwise read them as the loop's cost
 ONCE = ("make_collector(", "collector.shutdown()", "self._evaluate_and_save()")
 FRAME = re.compile(r"^(?P<func>.+) \((?P<file>[^()]*):(?P<line>\d+)\)$")
+ROOT = Path(__file__).resolve().parents[1] / "torchrl_saev"
 
 
-def record(steps: int, rate: int, overrides: Iterable[str], out: Path) -> Path:
-    """Samples ``steps`` agent steps of the loop at ``rate`` Hz into ``out/loop.txt``."""
+def py_spy() -> str:
     # the venv's bin first: the benchmark may run as .venv/bin/python without activation
     search = os.pathsep.join([str(Path(sys.executable).parent), os.environ.get("PATH", "")])
-    py_spy = shutil.which("py-spy", path=search)
-    if py_spy is None:
+    found = shutil.which("py-spy", path=search)
+    if found is None:
         raise SystemExit("py-spy is not installed: pip install -e '.[bench]'")
-    raw = out / "loop.txt"
-    command = [
+    return found
+
+
+def record(command: list[str], rate: int, raw: Path) -> str:
+    """Samples every thread of ``command`` and its subprocesses, idle ones included, at
+    ``rate`` Hz into ``raw`` (py-spy's raw format); returns the command's output."""
+    spy = [py_spy(), "record", "--idle", "--threads", "--subprocesses", "--format", "raw"]
+    spy += ["--rate", str(rate), "--output", str(raw), "--", *command]
+    return subprocess.run(spy, check=True, stdout=subprocess.PIPE, text=True).stdout
+
+
+def loop_command(steps: int, overrides: Iterable[str], out: Path) -> list[str]:
+    """The loop of ``throughput.py`` for ``steps`` agent steps, testing out of the way."""
+    return [
         sys.executable,
         "-m",
         "torchrl_saev.train",
@@ -70,10 +98,15 @@ def record(steps: int, rate: int, overrides: Iterable[str], out: Path) -> Path:
         "logger.log_interval=2000",
         *overrides,
     ]
-    spy = [py_spy, "record", "--idle", "--threads", "--subprocesses", "--format", "raw"]
-    spy += ["--rate", str(rate), "--output", str(raw), "--", *command]
-    subprocess.run(spy, check=True, stdout=subprocess.DEVNULL)
-    return raw
+
+
+def learner_command(updates: int) -> list[str]:
+    """``throughput.learner_samples_per_s(updates)`` in a process of its own."""
+    code = (
+        f"import sys; sys.path.insert(0, {str(Path(__file__).parent)!r}); import throughput; "
+        f"print(throughput.learner_samples_per_s({updates}, 'tf'))"
+    )
+    return [sys.executable, "-c", code]
 
 
 def samples(raw: Path) -> list[tuple[int, str, list[str], int]]:
@@ -138,27 +171,30 @@ def learner_process(stacks) -> int:
 def once(frames: list[str], train_source: list[str]) -> bool:
     """Whether a stack of ``Trainer._train`` is work a long run pays once: torch.compile's
     (the first calls of the compiled targets and optimizer step) or a line of ``ONCE``."""
-    if any("torch/_dynamo/" in f or "torch/_inductor/" in f for f in frames):
+    if compiling(frames):
         return True
     lines = [line for f in frames if (line := _line_of(f, *BROKEN_DOWN[0])) is not None]
     return any(text in train_source[lines[-1] - 1] for text in ONCE)
 
 
-def main() -> None:
-    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    parser.add_argument("--steps", type=int, default=16_000)
-    parser.add_argument("--rate", type=int, default=200, help="py-spy samples per second")
-    parser.add_argument("--sil", metavar="DEMO_ROOT", help="A3CTB+SIL, Pong's demos in D")
-    parser.add_argument("--out", type=Path, help="keep py-spy's raw file here")
-    args = parser.parse_args()
-    floor = throughput.floor_samples_per_s(100)
-    overrides = []
-    if args.sil:
-        overrides = ["algo=a3ctb_sil", f"demos.root={args.sil}", "demos.download=false"]
-    with tempfile.TemporaryDirectory() as tmp:
-        out = args.out or Path(tmp)
-        out.mkdir(parents=True, exist_ok=True)
-        stacks = samples(record(args.steps, args.rate, overrides, out))
+def compiling(frames: list[str]) -> bool:
+    """Whether a stack is torch.compile's (the first calls of a compiled function)."""
+    return any("torch/_dynamo/" in f or "torch/_inductor/" in f for f in frames)
+
+
+def floors() -> dict[str, float]:
+    """The network's forward+backward floor (ms per sample) on torch's threads and on one."""
+    threads = torch.get_num_threads()
+    out = {f"floor_ms_per_sample_{threads}_threads": 1e3 / throughput.floor_samples_per_s(100)}
+    torch.set_num_threads(1)
+    out["floor_ms_per_sample_1_thread"] = 1e3 / throughput.floor_samples_per_s(100)
+    torch.set_num_threads(threads)
+    return out
+
+
+def loop_profile(stacks, steps: int, rate: int, floor_ms: float) -> dict:
+    """The loop's main thread per line, the learner against ``floor_ms``, the top
+    functions of each named thread and of the collector's worker."""
     pid = learner_process(stacks)
     process = [s for s in stacks if s[0] == pid]
     loop = [
@@ -166,25 +202,20 @@ def main() -> None:
         for s in process
         if s[1] == "MainThread" and any(f.startswith("Trainer._train ") for f in s[2])
     ]
-    root = Path(__file__).resolve().parents[1] / "torchrl_saev"
-    train_source = (root / BROKEN_DOWN[0][1]).read_text().splitlines()
+    train_source = (ROOT / BROKEN_DOWN[0][1]).read_text().splitlines()
     main_thread = [s for s in loop if not once(s[2], train_source)]
-    result = {"steps": args.steps, "sil": bool(args.sil), "rate_hz": args.rate}
-    result["loop_s"] = sum(count for *_, count in main_thread) / args.rate
-    result["once_s"] = sum(count for *_, count in loop) / args.rate - result["loop_s"]
-    result["agent_steps_per_s"] = args.steps / result["loop_s"]
+    result: dict = {"loop_s": sum(count for *_, count in main_thread) / rate}
+    result["once_s"] = sum(count for *_, count in loop) / rate - result["loop_s"]
+    result["agent_steps_per_s"] = steps / result["loop_s"]
     for func, suffix in BROKEN_DOWN:
-        result[func] = line_shares(main_thread, func, suffix, root / suffix)
+        result[func] = line_shares(main_thread, func, suffix, ROOT / suffix)
     update_s = sum(
         count
         for *_, frames, count in main_thread
         if any(f.startswith("A3CLearner.update_batch ") for f in frames)
     )
-    result["learner_ms_per_sample"] = 1e3 * update_s / args.rate / args.steps
-    result["floor_ms_per_sample"] = 1e3 / floor
-    result["learner_vs_floor_in_loop"] = (
-        result["floor_ms_per_sample"] / result["learner_ms_per_sample"]
-    )
+    result["learner_ms_per_sample"] = 1e3 * update_s / rate / steps
+    result["learner_vs_floor_in_loop"] = floor_ms / result["learner_ms_per_sample"]
     result["top_self_main"] = top_self(main_thread)
     # OpenMP's and other native threads have no Python name (py-spy: "thread (<tid>)")
     named = {s[1] for s in process if not s[1].startswith("thread (")}
@@ -194,6 +225,56 @@ def main() -> None:
     for worker in sorted({s[0] for s in stacks} - {pid}):
         worker_main = [s for s in stacks if s[0] == worker and s[1] == "MainThread"]
         result[f"top_self_process_{worker}"] = top_self(worker_main, n=15)
+    return result
+
+
+def learner_profile(stacks) -> dict:
+    """The learner's updates (after their compilation) per line of its functions."""
+    updates = [
+        s
+        for s in stacks
+        if s[1] == "MainThread"
+        and any(f.startswith("A3CLearner.update ") for f in s[2])
+        and not compiling(s[2])
+    ]
+    result = {
+        func: line_shares(updates, func, suffix, ROOT / suffix)
+        for func, suffix in LEARNER_BROKEN_DOWN
+    }
+    result["top_self"] = top_self(updates)
+    return result
+
+
+def main() -> None:
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument("--steps", type=int, default=16_000)
+    parser.add_argument("--rate", type=int, default=200, help="py-spy samples per second")
+    parser.add_argument("--sil", metavar="DEMO_ROOT", help="A3CTB+SIL, Pong's demos in D")
+    parser.add_argument("--learner", type=int, metavar="UPDATES", help="the learner alone")
+    parser.add_argument("--out", type=Path, help="keep py-spy's raw file here")
+    args = parser.parse_args()
+    result: dict = {"rate_hz": args.rate, "threads": torch.get_num_threads(), **floors()}
+    floor_ms = result[f"floor_ms_per_sample_{result['threads']}_threads"]
+    with tempfile.TemporaryDirectory() as tmp:
+        out = args.out or Path(tmp)
+        out.mkdir(parents=True, exist_ok=True)
+        if args.learner:
+            raw = out / "learner.txt"
+            printed = record(learner_command(args.learner), args.rate, raw)
+            rate = float(printed.split()[-1])
+            result["learner_updates"] = args.learner
+            result["learner_samples_per_s"] = rate
+            result["learner_vs_floor"] = floor_ms / (1e3 / rate)
+            result.update(learner_profile(samples(raw)))
+        else:
+            overrides = []
+            if args.sil:
+                overrides = ["algo=a3ctb_sil", f"demos.root={args.sil}", "demos.download=false"]
+            raw = out / "loop.txt"
+            record(loop_command(args.steps, overrides, out), args.rate, raw)
+            stacks = samples(raw)
+            result.update({"steps": args.steps, "sil": bool(args.sil)})
+            result.update(loop_profile(stacks, args.steps, args.rate, floor_ms))
     print(json.dumps(result, indent=2))
 
 
