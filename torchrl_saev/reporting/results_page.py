@@ -3,7 +3,8 @@ page's tables drawn from them.
 
 A run directory holds checkpoints and logs too large to publish; the page cites a small
 copy of each run instead, ``<results>/runs/<run name>/``: its ``scores.csv``,
-``config.yaml``, ``provenance.yaml`` and ``summary.yaml`` (agent steps/s, the SIL:A3C sample
+``config.yaml``, ``provenance.yaml``, ``head_start.csv`` where it was probed
+(``transfer.probe.interval``) and ``summary.yaml`` (agent steps/s, the SIL:A3C sample
 ratio and wall time, read from the training log, and the run's command). Beside them,
 ``random.csv`` (:mod:`~torchrl_saev.reporting.random_policy`), ``pretrain.csv`` (each
 pre-training's final accuracy, loss terms and wall time), ``demos.csv`` (the
@@ -103,6 +104,7 @@ def collect_run(run: RunDir, into: Path, beside: str = "") -> Path:
         (run.scores, dest.scores),
         (run.config, dest.config),
         (run.provenance, dest.provenance),
+        (run.head_start, dest.head_start),
     ):
         if source.is_file():
             shutil.copyfile(source, target)

@@ -1,0 +1,110 @@
+"""The head-start candidates' tables (issue 27, ``+sweep=head_start``): per run, its testing
+score at each test with its agent steps/s, and what the probe measured of its policy at
+those steps (KL from the transferred policy, accuracy on the demonstrators' actions,
+entropy).
+
+The runs are the small copies that ``results_page collect <sweep dir> --into <folder>``
+writes under ``<folder>/runs/`` (``head_start.csv`` beside ``scores.csv``); ``--reference``
+adds other collected runs (the paper's method and the baselines of the study), their
+scores cut at the candidates' last test (their agent steps/s stay those of the whole run):
+
+    python -m torchrl_saev.reporting.head_start_table docs/results/head_start \
+        --reference docs/results/runs/MsPacman_sl_v_ae_all_s0 docs/results/runs/MsPacman_baseline_s0
+"""
+
+from __future__ import annotations
+
+import argparse
+import csv
+import sys
+from collections.abc import Sequence
+from pathlib import Path
+
+from torchrl_saev.artefacts.run_dir import RunDir
+from torchrl_saev.reporting.results_page import PublishedRun
+from torchrl_saev.reporting.runs import ReportError, format_steps
+
+#: what the probe's cell shows at a test, in this order
+PROBED = ("kl", "demo_accuracy", "entropy")
+
+
+def _row(cells: Sequence[object]) -> str:
+    return "| " + " | ".join(str(c) for c in cells) + " |"
+
+
+def probe_rows(run: Path) -> list[dict[str, float]]:
+    """The rows of a run's ``head_start.csv`` (none without one)."""
+    path = RunDir(run).head_start
+    if not path.is_file():
+        return []
+    with open(path, newline="") as f:
+        return [{k: float(v) for k, v in row.items()} for row in csv.DictReader(f)]
+
+
+def nearest_row(rows: Sequence[dict[str, float]], step: int) -> dict[str, float] | None:
+    """The probe's row nearest to ``step`` (the probe writes every ``interval`` steps, a
+    test lands at the first batch past its own)."""
+    return min(rows, key=lambda r: abs(r["step"] - step), default=None)
+
+
+def candidate_runs(folder: Path) -> list[PublishedRun]:
+    runs = [PublishedRun(p.parent) for p in sorted(Path(folder, "runs").glob("*/scores.csv"))]
+    if not runs:
+        raise ReportError(f"{folder}/runs holds no run (collect the candidates first)")
+    return runs
+
+
+def score_rows(runs: Sequence[PublishedRun], references: Sequence[PublishedRun]) -> list[str]:
+    """Testing score per test step (the candidates' steps) and agent steps/s."""
+    steps = sorted({s for r in runs for s in r.scores})
+    labels = list(dict.fromkeys(format_steps(s) for s in steps))
+    lines = [_row(["run", *labels, "agent steps/s"]), _row(["---"] * (len(labels) + 2))]
+    for run, cut in [(r, False) for r in runs] + [(r, True) for r in references]:
+        by_label = {format_steps(s): v for s, v in run.scores.items() if s <= steps[-1] or not cut}
+        cells = [f"{by_label[k]:.1f}" if k in by_label else "" for k in labels]
+        name = f"`{run.path.name}`" + (f" (its first {labels[-1]})" if cut else "")
+        lines.append(_row([name, *cells, run.summary.get("steps_per_s", "")]))
+    return lines
+
+
+def probe_table(runs: Sequence[PublishedRun]) -> list[str]:
+    """Per candidate with a probe, at each test step: KL / demo accuracy / entropy."""
+    steps = sorted({s for r in runs for s in r.scores})
+    lines = [
+        _row(["run (KL / demo accuracy / entropy)", *map(format_steps, steps)]),
+        _row(["---"] * (len(steps) + 1)),
+    ]
+    for run in runs:
+        rows = probe_rows(run.path)
+        if not rows:
+            continue
+        cells = []
+        for step in steps:
+            row = nearest_row(rows, step) if step in run.scores else None
+            cells.append(" / ".join(f"{row[k]:.3f}" for k in PROBED) if row else "")
+        lines.append(_row([f"`{run.path.name}`", *cells]))
+    return lines
+
+
+def candidate_tables(folder: Path, references: Sequence[Path] = ()) -> str:
+    """Both tables as markdown."""
+    runs = candidate_runs(folder)
+    refs = [PublishedRun(Path(p)) for p in references]
+    out = ["Testing score", "", *score_rows(runs, refs), ""]
+    probed = probe_table(runs)
+    if len(probed) > 2:  # more than its header
+        out += ["The probe at each test", "", *probed, ""]
+    return "\n".join(out)
+
+
+def main(argv: Sequence[str] | None = None) -> int:
+    parser = argparse.ArgumentParser(prog="python -m torchrl_saev.reporting.head_start_table")
+    parser.add_argument("folder", type=Path, help="holds runs/<candidate run>/")
+    parser.add_argument("--reference", nargs="*", type=Path, default=[])
+    args = parser.parse_args(argv)
+    print(candidate_tables(args.folder, args.reference))
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())
