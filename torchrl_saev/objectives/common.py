@@ -60,12 +60,14 @@ def actor_critic_forward(
     them gets these, never stale ones a collector may have stored in
     ``tensordict``. Thus a shared trunk runs once and receives the gradients of
     both heads through one graph. A critic on the raw observation (any TorchRL
-    ``ValueOperator``) reads it from ``tensordict`` as usual. ``tensordict``
-    itself is not modified.
+    ``ValueOperator``) reads it from ``tensordict`` as usual. Of what the actor
+    computes, ``tensordict`` receives only its distribution's parameters (e.g.
+    ``"logits"``), with their graph (:func:`share_policy_params`).
     """
     require_keys(tensordict, actor.in_keys, "actor", loss)
     actor_td = tensordict.select(*actor.in_keys)
     dist = actor.get_dist(actor_td)
+    share_policy_params(actor, actor_td, tensordict)
     critic_td = tensordict.select(*critic.in_keys, strict=False)
     critic_td.update(actor_td.select(*critic.in_keys, strict=False))
     require_keys(critic_td, critic.in_keys, "critic", loss)
@@ -86,6 +88,29 @@ class _ActorFeaturesCritic(TensorDictModuleBase):
     def forward(self, tensordict: TensorDictBase) -> TensorDictBase:
         self.actor.get_dist_params(tensordict)
         return self.critic(tensordict)
+
+
+def share_policy_params(
+    actor: ProbabilisticTensorDictSequential, computed: TensorDictBase, batch: TensorDictBase
+) -> None:
+    """Writes into ``batch`` the actor's distribution parameters (e.g. ``"logits"``) that
+    this update's pass computed on ``batch``'s states (``computed``), graph and all, so that
+    another loss of the same update on the same batch reads them rather than running the
+    actor again (:func:`stored_logits`). They replace what a collector may have stored
+    there (without a graph)."""
+    for key in actor.dist_params_keys:
+        batch.set(key, computed.get(key))
+
+
+def stored_logits(tensordict: TensorDictBase, key: NestedKey) -> torch.Tensor | None:
+    """``tensordict``'s ``key`` when an earlier loss of this update wrote it with its graph
+    (:func:`share_policy_params`); ``None`` when it is absent, or stored without one (a
+    collector's, or under ``torch.no_grad``), or when gradients are off. The caller must
+    know that the earlier loss ran its own actor: only then are these its logits."""
+    if not torch.is_grad_enabled() or key not in tensordict.keys(include_nested=True):
+        return None
+    logits = tensordict.get(key)
+    return logits if logits.requires_grad else None
 
 
 def state_value_network(

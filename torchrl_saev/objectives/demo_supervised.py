@@ -10,6 +10,8 @@ from tensordict.nn import ProbabilisticTensorDictSequential
 from tensordict.utils import NestedKey
 from torchrl.objectives import LossModule
 
+from torchrl_saev.objectives.common import stored_logits
+
 
 class DemoSupervisedLoss(LossModule):
     r"""The negative log-likelihood of the demonstrators' actions, on the demonstration
@@ -33,6 +35,11 @@ class DemoSupervisedLoss(LossModule):
 
     Keyword Args:
         demo_coeff: :math:`c`, the starting coefficient (``>= 0``).
+        reuse_logits: read the batch's ``logits`` when a loss earlier in the same update
+            wrote them with their graph from this same actor (as
+            :class:`~torchrl_saev.objectives.SILLoss` does) instead of running the policy
+            on the demonstration rows again; the loss and its gradients are the same. Only
+            the caller knows that the earlier loss ran this actor, hence off by default.
 
     ``forward`` returns ``loss_demo_supervised`` (:math:`L^{demo}`), ``demo_nll`` (the
     unscaled, detached mean on the demonstrations; NaN when the batch has none) and
@@ -81,12 +88,17 @@ class DemoSupervisedLoss(LossModule):
     _schedulable_buffers = frozenset({"demo_coeff"})
 
     def __init__(
-        self, actor_network: ProbabilisticTensorDictSequential, *, demo_coeff: float = 1.0
+        self,
+        actor_network: ProbabilisticTensorDictSequential,
+        *,
+        demo_coeff: float = 1.0,
+        reuse_logits: bool = False,
     ):
         if demo_coeff < 0:
             raise ValueError(f"DemoSupervisedLoss: demo_coeff must be >= 0, got {demo_coeff}")
         super().__init__()
         self.actor_network = actor_network
+        self.reuse_logits = reuse_logits
         self.register_coeff_buffer("demo_coeff", demo_coeff)
 
     @property
@@ -108,9 +120,14 @@ class DemoSupervisedLoss(LossModule):
         if not self.demo_coeff or not count:
             nll = torch.full_like(zero, float("nan"))
             return self._out(zero, nll, count)
+        key = self.tensor_keys.logits
+        stored = stored_logits(tensordict, key) if self.reuse_logits else None
         demos = tensordict[is_demo]
-        inputs = demos.select(*self.actor_network.in_keys).copy()
-        logp = self.actor_network(inputs).get(self.tensor_keys.logits).log_softmax(-1)
+        if stored is not None:
+            logits = stored.reshape(is_demo.shape[0], -1)[is_demo]
+        else:
+            logits = self.actor_network(demos.select(*self.actor_network.in_keys).copy()).get(key)
+        logp = logits.log_softmax(-1)
         action = demos.get(self.tensor_keys.action).reshape(-1, 1).long()
         nll = -logp.gather(-1, action).mean()
         return self._out(self.demo_coeff * nll, nll.detach(), count)

@@ -21,6 +21,7 @@ from torchrl.objectives.value import ValueEstimatorBase
 from torchrl_saev.objectives.common import (
     actor_critic_forward,
     require_keys,
+    share_policy_params,
     state_value_network,
 )
 from torchrl_saev.objectives.transformed_bellman import (
@@ -68,7 +69,11 @@ class TBA3CLoss(LossModule):
     :math:`V(s_t)` is evaluated once, by the loss, with gradients), written into
     the input under the ``value_target`` key (as TorchRL's value estimators do)
     and reported as a mean. The default estimator computes next-state values
-    only for the last step of each row and for truncated steps.
+    only for the last step of each row and for truncated steps. The input also
+    receives the policy's distribution parameters of its states (e.g. ``logits``)
+    with their graph, which a loss added to the same update reads instead of
+    running the policy again (:class:`~torchrl_saev.objectives.TransferKLLoss`
+    with ``reuse_logits=True``).
 
     The actor runs before the critic on the same data (see
     :func:`~torchrl_saev.objectives.common.actor_critic_forward`), so a critic
@@ -342,9 +347,9 @@ class TBA3CLoss(LossModule):
         self.actor_network.get_dist_params(joint)
         values = self.critic_network(joint).get(keys.value)
         count = steps.shape[0]
-        dist = self.actor_network.build_dist_from_params(
-            joint[:count].reshape(tensordict.batch_size)
-        )
+        own = joint[:count].reshape(tensordict.batch_size)
+        dist = self.actor_network.build_dist_from_params(own)
+        share_policy_params(self.actor_network, own, tensordict)
         value = values[:count].reshape(*tensordict.batch_size, *values.shape[1:])
         next_value = torch.zeros(done.shape, dtype=values.dtype, device=values.device)
         next_value[needed] = values[count:].detach()

@@ -12,6 +12,8 @@ from tensordict.nn import ProbabilisticTensorDictSequential
 from tensordict.utils import NestedKey
 from torchrl.objectives import LossModule
 
+from torchrl_saev.objectives.common import stored_logits
+
 
 class TransferKLLoss(LossModule):
     r"""The KL divergence from the transferred policy :math:`\pi_0` to the current one,
@@ -43,12 +45,18 @@ class TransferKLLoss(LossModule):
             never grow again). A schedule then leaves it alone
             (``transfer.kl_target``).
         increment, decrement: the factors of that adaptation (``>= 1`` and ``<= 1``).
+        reuse_logits: read the batch's ``logits`` when a loss earlier in the same update
+            wrote them with their graph from this same actor (as
+            :class:`~torchrl_saev.objectives.TBA3CLoss` does) instead of running the
+            policy a second time; the penalty and its gradients are the same. Only the
+            caller knows that the earlier loss ran this actor, hence off by default.
 
     ``forward`` returns ``loss_transfer_kl`` (:math:`L^{KL}`) and ``transfer_kl`` (the
     unscaled, detached mean KL, for logging). Once :math:`c_t` is 0 (the end of its
     decay) neither network is run: ``loss_transfer_kl`` is 0 and ``transfer_kl`` NaN (not
     measured). The two passes, the policy's second and the reference's, halved the agent
-    steps/s of a Pong run (103 against 213), and the penalty they compute weighs nothing then.
+    steps/s of a Pong run (103 against 213), and the penalty they compute weighs nothing then;
+    with ``reuse_logits`` only the reference's runs.
 
     Examples:
         >>> import torch
@@ -99,6 +107,7 @@ class TransferKLLoss(LossModule):
         kl_target: float | None = None,
         increment: float = 2.0,
         decrement: float = 0.5,
+        reuse_logits: bool = False,
     ):
         if kl_coeff < 0:
             raise ValueError(f"TransferKLLoss: kl_coeff must be >= 0, got {kl_coeff}")
@@ -115,6 +124,7 @@ class TransferKLLoss(LossModule):
         super().__init__()
         self.kl_target = kl_target
         self.increment, self.decrement = increment, decrement
+        self.reuse_logits = reuse_logits
         self.actor_network = actor_network
         # a module of its own, not a parameter of the loss: the optimizer must not see it
         self._reference = [copy.deepcopy(actor_network).requires_grad_(False)]
@@ -158,7 +168,10 @@ class TransferKLLoss(LossModule):
             )
         with torch.no_grad():
             reference_logp = self._logits(self.reference, tensordict).log_softmax(-1)
-        logp = self._logits(self.actor_network, tensordict).log_softmax(-1)
+        logits = stored_logits(tensordict, self.tensor_keys.logits) if self.reuse_logits else None
+        if logits is None:
+            logits = self._logits(self.actor_network, tensordict)
+        logp = logits.log_softmax(-1)
         kl = (reference_logp.exp() * (reference_logp - logp)).sum(-1).mean()
         # a copy: the adaptation below changes the buffer in place, which backward needs
         penalty = self.kl_coeff.clone() * kl

@@ -141,8 +141,9 @@ def build_sil(setup: AtariSetup, modules: A3CModules, shared: SharedParameters) 
         entropy_coeff=sil.entropy_coeff,
     )
     options = setup.head_start
+    # SILLoss runs local.actor on the same minibatch first: its logits serve both losses
     demo = (
-        DemoSupervisedLoss(local.actor, demo_coeff=options.demo_coeff)
+        DemoSupervisedLoss(local.actor, demo_coeff=options.demo_coeff, reuse_logits=True)
         if options.demo_coeff
         else None
     )
@@ -176,8 +177,14 @@ def build_parts(setup: AtariSetup, modules: A3CModules, shared: SharedParameters
     )
     sil = build_sil(setup, modules, shared) if setup.sil.enabled else None
     options = setup.head_start
+    # TBA3CLoss runs modules.actor on the same segment first: its logits serve both losses
     kl = (
-        TransferKLLoss(modules.actor, kl_coeff=options.kl_coeff, kl_target=options.kl_target)
+        TransferKLLoss(
+            modules.actor,
+            kl_coeff=options.kl_coeff,
+            kl_target=options.kl_target,
+            reuse_logits=True,
+        )
         if options.kl_coeff
         else None
     )
