@@ -76,8 +76,10 @@ def py_spy() -> str:
 def record(command: list[str], rate: int, raw: Path) -> str:
     """Samples every thread of ``command`` and its subprocesses, idle ones included, at
     ``rate`` Hz into ``raw`` (py-spy's raw format); returns the command's output."""
-    spy = [py_spy(), "record", "--idle", "--threads", "--subprocesses", "--format", "raw"]
-    spy += ["--rate", str(rate), "--output", str(raw), "--", *command]
+    # --nonblocking: py-spy pauses no process to sample it; paused at 200 Hz, the loop ran
+    # at a tenth of its speed (80 agent steps/s) with py-spy on a core of its own
+    spy = [py_spy(), "record", "--idle", "--threads", "--subprocesses", "--nonblocking"]
+    spy += ["--format", "raw", "--rate", str(rate), "--output", str(raw), "--", *command]
     return subprocess.run(spy, check=True, stdout=subprocess.PIPE, text=True).stdout
 
 
@@ -177,6 +179,14 @@ def once(frames: list[str], train_source: list[str]) -> bool:
     return any(text in train_source[lines[-1] - 1] for text in ONCE)
 
 
+def _is_number(text: str) -> bool:
+    try:
+        float(text)
+    except ValueError:
+        return False
+    return True
+
+
 def compiling(frames: list[str]) -> bool:
     """Whether a stack is torch.compile's (the first calls of a compiled function)."""
     return any("torch/_dynamo/" in f or "torch/_inductor/" in f for f in frames)
@@ -248,7 +258,7 @@ def learner_profile(stacks) -> dict:
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--steps", type=int, default=16_000)
-    parser.add_argument("--rate", type=int, default=200, help="py-spy samples per second")
+    parser.add_argument("--rate", type=int, default=50, help="py-spy samples per second")
     parser.add_argument("--sil", metavar="DEMO_ROOT", help="A3CTB+SIL, Pong's demos in D")
     parser.add_argument("--learner", type=int, metavar="UPDATES", help="the learner alone")
     parser.add_argument("--out", type=Path, help="keep py-spy's raw file here")
@@ -261,7 +271,8 @@ def main() -> None:
         if args.learner:
             raw = out / "learner.txt"
             printed = record(learner_command(args.learner), args.rate, raw)
-            rate = float(printed.split()[-1])
+            # py-spy prints its own lines beside the command's: the rate is the number
+            rate = next(float(line) for line in printed.splitlines() if _is_number(line))
             result["learner_updates"] = args.learner
             result["learner_samples_per_s"] = rate
             result["learner_vs_floor"] = floor_ms / (1e3 / rate)

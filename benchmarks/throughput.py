@@ -97,7 +97,9 @@ def learner_samples_per_s(updates: int, kind: str, precision: str = "fp32") -> f
     torch._dynamo.reset()
     modules = make_a3c_modules(NUM_ACTIONS)
     loss = TBA3CLoss(modules.actor, modules.critic)
-    loss.make_value_estimator(value_transform=paper_value_transform())
+    # the targets compiled, as the trainer makes them (loss.compile_targets: true); eager,
+    # they took 12% of an update here (benchmarks/profile_loop.py --learner)
+    loss.make_value_estimator(value_transform=paper_value_transform(), compile=True)
     learner = A3CLearner(
         loss,
         SharedParameters.from_config(modules.network.parameters(), _optim_cfg(kind)),
