@@ -188,8 +188,9 @@ def _is_number(text: str) -> bool:
 
 
 def compiling(frames: list[str]) -> bool:
-    """Whether a stack is torch.compile's (the first calls of a compiled function)."""
-    return any("torch/_dynamo/" in f or "torch/_inductor/" in f for f in frames)
+    """Whether a stack is torch.compile's compiling (the first calls of a compiled
+    function); running compiled code passes through dynamo's other files, not this one."""
+    return any("torch/_dynamo/convert_frame.py" in f for f in frames)
 
 
 def floors() -> dict[str, float]:
