@@ -54,13 +54,19 @@ def candidate_runs(folder: Path) -> list[PublishedRun]:
     return runs
 
 
+def column_labels(runs: Sequence[PublishedRun]) -> list[str]:
+    """The candidates' test steps as the tables' columns (``100k`` for 100,160)."""
+    steps = sorted({s for r in runs for s in r.scores})
+    return list(dict.fromkeys(format_steps(s) for s in steps))
+
+
 def score_rows(runs: Sequence[PublishedRun], references: Sequence[PublishedRun]) -> list[str]:
     """Testing score per test step (the candidates' steps) and agent steps/s."""
-    steps = sorted({s for r in runs for s in r.scores})
-    labels = list(dict.fromkeys(format_steps(s) for s in steps))
+    last = max(s for r in runs for s in r.scores)
+    labels = column_labels(runs)
     lines = [_row(["run", *labels, "agent steps/s"]), _row(["---"] * (len(labels) + 2))]
     for run, cut in [(r, False) for r in runs] + [(r, True) for r in references]:
-        by_label = {format_steps(s): v for s, v in run.scores.items() if s <= steps[-1] or not cut}
+        by_label = {format_steps(s): v for s, v in run.scores.items() if s <= last or not cut}
         cells = [f"{by_label[k]:.1f}" if k in by_label else "" for k in labels]
         name = f"`{run.path.name}`" + (f" (its first {labels[-1]})" if cut else "")
         lines.append(_row([name, *cells, run.summary.get("steps_per_s", "")]))
@@ -69,19 +75,17 @@ def score_rows(runs: Sequence[PublishedRun], references: Sequence[PublishedRun])
 
 def probe_table(runs: Sequence[PublishedRun]) -> list[str]:
     """Per candidate with a probe, at each test step: KL / demo accuracy / entropy."""
-    steps = sorted({s for r in runs for s in r.scores})
+    labels = column_labels(runs)
     lines = [
-        _row(["run (KL / demo accuracy / entropy)", *map(format_steps, steps)]),
-        _row(["---"] * (len(steps) + 1)),
+        _row(["run (KL / demo accuracy / entropy)", *labels]),
+        _row(["---"] * (len(labels) + 1)),
     ]
     for run in runs:
         rows = probe_rows(run.path)
         if not rows:
             continue
-        cells = []
-        for step in steps:
-            row = nearest_row(rows, step) if step in run.scores else None
-            cells.append(" / ".join(f"{row[k]:.3f}" for k in PROBED) if row else "")
+        at = {format_steps(step): nearest_row(rows, step) for step in run.scores}
+        cells = [" / ".join(f"{at[k][p]:.3f}" for p in PROBED) if k in at else "" for k in labels]
         lines.append(_row([f"`{run.path.name}`", *cells]))
     return lines
 
