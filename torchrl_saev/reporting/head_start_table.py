@@ -21,8 +21,8 @@ from collections.abc import Sequence
 from pathlib import Path
 
 from torchrl_saev.artefacts.run_dir import RunDir
-from torchrl_saev.reporting.results_page import PublishedRun
-from torchrl_saev.reporting.runs import ReportError, format_steps
+from torchrl_saev.reporting.results_page import PublishedRun, published_runs
+from torchrl_saev.reporting.runs import format_steps
 
 #: what the probe's cell shows at a test, in this order
 PROBED = ("kl", "demo_accuracy", "entropy")
@@ -45,13 +45,6 @@ def nearest_row(rows: Sequence[dict[str, float]], step: int) -> dict[str, float]
     """The probe's row nearest to ``step`` (the probe writes every ``interval`` steps, a
     test lands at the first batch past its own)."""
     return min(rows, key=lambda r: abs(r["step"] - step), default=None)
-
-
-def candidate_runs(folder: Path) -> list[PublishedRun]:
-    runs = [PublishedRun(p.parent) for p in sorted(Path(folder, "runs").glob("*/scores.csv"))]
-    if not runs:
-        raise ReportError(f"{folder}/runs holds no run (collect the candidates first)")
-    return runs
 
 
 def column_labels(runs: Sequence[PublishedRun]) -> list[str]:
@@ -92,7 +85,7 @@ def probe_table(runs: Sequence[PublishedRun]) -> list[str]:
 
 def candidate_tables(folder: Path, references: Sequence[Path] = ()) -> str:
     """Both tables as markdown."""
-    runs = candidate_runs(folder)
+    runs = published_runs(folder)  # <folder>/runs/*, as the results page reads its own
     refs = [PublishedRun(Path(p)) for p in references]
     out = ["Testing score", "", *score_rows(runs, refs), ""]
     probed = probe_table(runs)
