@@ -1,10 +1,22 @@
 """Our full training loop against Stable-Baselines3's A2C on Pong; prints one JSON object.
 
-- ``sb3``: SB3's A2C as an SB3 user runs it on Atari: ``make_atari_env(
-  "PongNoFrameskip-v4", n_envs=16, seed=0)`` (a ``DummyVecEnv``), ``VecFrameStack(n_stack=4)``,
-  ``A2C("CnnPolicy", env, n_steps=5)`` with TF-like RMSprop (eps 1e-5), all else SB3's
-  defaults. After a warm-up ``learn(--warmup)``, ``learn(--steps, reset_num_timesteps=False)``
-  is timed. One agent step is one step of each env of the vec env (4 frames), as ours.
+- ``sb3``: SB3's A2C on ``make_atari_env("PongNoFrameskip-v4", n_envs=16, seed=0)`` (a
+  ``DummyVecEnv``) and ``VecFrameStack(n_stack=4)``, with TF-like RMSprop (eps 1e-5), all
+  else SB3's defaults. ``--sb3-network`` picks its network:
+
+  - ``paper`` (the default; equal work): the paper's network, as ours computes it. Frames
+    are 88x88 (``wrapper_kwargs=dict(screen_size=88)``); the features extractor is our
+    :class:`~torchrl_saev.models.a3c.A3CTrunk` (SAME padding, 7744 -> 512, channels-last
+    weights), which scales by 1/255 itself, hence ``normalize_images=False``;
+    ``net_arch=[]`` makes SB3's heads single linear layers on fc1's features, as fc2 and
+    fc3; ``n_steps=20`` is t_max. Both loops then run the same forward, backward and
+    optimizer work per agent step, and the ratio measures the loops.
+  - ``nature``: what an SB3 user runs on Atari, ``A2C("CnnPolicy", env, n_steps=5)``: the
+    Nature CNN (VALID padding, 3136 -> 512) on 84x84 frames, about a third of our
+    network's fc1 and a quarter of its steps' segment length.
+
+  After a warm-up ``learn(--warmup)``, ``learn(--steps, reset_num_timesteps=False)`` is
+  timed. One agent step is one step of each env of the vec env (4 frames), as ours.
 - ``ours``: ``torchrl_saev.train.run`` on ``+exp=pong algo=a3ctb pretrain=none`` (16
   actors, t_max 20), testing out of the way as in ``throughput.py``; the rate over the
   ``--steps`` agent steps after the first ``--warmup`` ones, from the training log.
@@ -18,11 +30,13 @@
 
 Each run is its own subprocess (neither inherits the other's threads or allocations), run
 one after the other, ``--repeats`` times interleaved (sb3, ours, sb3, ours, ...) since a
-shared machine's load drifts; the medians are compared.
+shared machine's load drifts; the medians are compared, and ``pair_ratios`` gives each
+interleaved pair's ours / sb3.
 
 Needs the ``bench`` extra: ``pip install -e '.[bench]'``.
 
-Usage: ``python benchmarks/peers.py [--steps 38400] [--warmup 4000] [--repeats 3]``
+Usage: ``python benchmarks/peers.py [--sb3-network paper|nature] [--steps 38400]
+[--warmup 4000] [--repeats 3]``
 """
 
 from __future__ import annotations
@@ -46,26 +60,75 @@ NUM_ACTORS = 16  # both sides: SB3's n_envs and our collector.num_actors (+exp=p
 # time the same number of agent steps
 BATCH = 320
 ROLES = ("sb3", "ours", "costs")
+#: SB3's side per --sb3-network: frame size, n_steps, and whether it runs the paper's network
+SB3_NETWORKS = {
+    "paper": {"screen_size": 88, "n_steps": 20, "paper_network": True},
+    "nature": {"screen_size": 84, "n_steps": 5, "paper_network": False},
+}
 
 
-def sb3_steps_per_s(steps: int, warmup: int) -> dict:
+def paper_features_extractor() -> type:
+    """SB3's features extractor running our :class:`A3CTrunk` (a factory: SB3 is optional,
+    and its base class is needed to define the class)."""
+    import torch
+    from gymnasium import spaces
+    from stable_baselines3.common.torch_layers import BaseFeaturesExtractor
+
+    from torchrl_saev.models.a3c import A3CTrunk
+
+    class PaperTrunk(BaseFeaturesExtractor):
+        def __init__(self, observation_space: spaces.Box, input_size: int = 88):
+            trunk = A3CTrunk(input_size, frame_stack=observation_space.shape[0])
+            super().__init__(observation_space, features_dim=trunk.fc1.out_features)
+            self.trunk = trunk
+
+        def forward(self, observations: torch.Tensor) -> torch.Tensor:
+            return self.trunk(observations)
+
+    return PaperTrunk
+
+
+def sb3_policy_kwargs(paper_network: bool) -> dict:
+    from stable_baselines3.common.sb2_compat.rmsprop_tf_like import RMSpropTFLike
+
+    kwargs = dict(optimizer_class=RMSpropTFLike, optimizer_kwargs=dict(eps=1e-5))
+    if paper_network:
+        kwargs.update(
+            features_extractor_class=paper_features_extractor(),
+            normalize_images=False,  # A3CTrunk divides by 255 itself
+            net_arch=[],
+        )
+    return kwargs
+
+
+def sb3_steps_per_s(steps: int, warmup: int, network: str) -> dict:
     """SB3's A2C on Pong: agent steps/s of ``learn`` after a warm-up ``learn``."""
     import ale_py
     import gymnasium as gym
     import torch
     from stable_baselines3 import A2C
     from stable_baselines3.common.env_util import make_atari_env
-    from stable_baselines3.common.sb2_compat.rmsprop_tf_like import RMSpropTFLike
     from stable_baselines3.common.vec_env import VecFrameStack
 
+    setting = SB3_NETWORKS[network]
     gym.register_envs(ale_py)  # gymnasium >= 1.0 no longer finds the ALE ids by itself
-    env = VecFrameStack(make_atari_env("PongNoFrameskip-v4", n_envs=NUM_ACTORS, seed=0), 4)
+    envs = make_atari_env(
+        "PongNoFrameskip-v4",
+        n_envs=NUM_ACTORS,
+        seed=0,
+        wrapper_kwargs=dict(screen_size=setting["screen_size"]),
+    )
+    env = VecFrameStack(envs, 4)
     model = A2C(
         "CnnPolicy",
         env,
-        n_steps=5,
-        policy_kwargs=dict(optimizer_class=RMSpropTFLike, optimizer_kwargs=dict(eps=1e-5)),
+        n_steps=setting["n_steps"],
+        policy_kwargs=sb3_policy_kwargs(setting["paper_network"]),
     )
+    if setting["paper_network"]:
+        # after SB3's orthogonal init, which cannot write channels-last weights; the
+        # optimizer keeps the same Parameter objects
+        model.policy.features_extractor.trunk.to(memory_format=torch.channels_last)
     model.learn(total_timesteps=warmup)
     first = model.num_timesteps
     start = time.perf_counter()
@@ -78,6 +141,9 @@ def sb3_steps_per_s(steps: int, warmup: int) -> dict:
         "timed_steps": timed,
         "timed_s": elapsed,
         "warmup_steps": first,
+        "network": network,
+        "observation_shape": list(model.observation_space.shape),  # as the policy sees it
+        "parameters": sum(p.numel() for p in model.policy.parameters()),
         "torch_threads": torch.get_num_threads(),
         "device": str(model.device),
     }
@@ -178,7 +244,7 @@ def per_step_costs(env_steps: int, updates: int, threads: int) -> dict:
 
 def child(args: argparse.Namespace) -> None:
     if args.role == "sb3":
-        result = sb3_steps_per_s(args.steps, args.warmup)
+        result = sb3_steps_per_s(args.steps, args.warmup, args.sb3_network)
     elif args.role == "ours":
         result = ours_steps_per_s(args.steps, args.warmup)
     else:
@@ -200,6 +266,7 @@ def spawn(role: str, args: argparse.Namespace) -> dict:
             f"--env-steps={args.env_steps}",
             f"--updates={args.updates}",
             f"--cost-threads={args.cost_threads}",
+            f"--sb3-network={args.sb3_network}",
         ]
         start = time.perf_counter()
         # stdout to our stderr: this process's stdout carries only the one JSON object
@@ -224,6 +291,12 @@ def main() -> None:
     parser.add_argument("--env-steps", type=int, default=3_000, help="env steps for t_env")
     parser.add_argument("--updates", type=int, default=100, help="learner/floor/actor iterations")
     parser.add_argument("--cost-threads", type=int, default=1, help="torch threads for costs")
+    parser.add_argument(
+        "--sb3-network",
+        choices=sorted(SB3_NETWORKS),
+        default="paper",
+        help="SB3's network: the paper's (equal work) or SB3's Nature CNN",
+    )
     parser.add_argument("--role", choices=ROLES, help=argparse.SUPPRESS)
     parser.add_argument("--out", help=argparse.SUPPRESS)
     args = parser.parse_args()
@@ -250,6 +323,10 @@ def main() -> None:
         "ideal_steps_per_s": costs["ideal_steps_per_s"],
         "ours_vs_ideal": ours / costs["ideal_steps_per_s"],
         "sb3_vs_ideal": sb3 / costs["ideal_steps_per_s"],
+        "sb3_network": args.sb3_network,
+        "pair_ratios": [
+            o["steps_per_s"] / b["steps_per_s"] for b, o in zip(sb3_runs, our_runs, strict=True)
+        ],
         "sb3_runs_steps_per_s": [run["steps_per_s"] for run in sb3_runs],
         "ours_runs_steps_per_s": [run["steps_per_s"] for run in our_runs],
         "costs": costs,
