@@ -67,3 +67,26 @@ Pong_sl_v_s0:
   step0_score: -17.5
   step0_games: 13
   step0_test: 25,000 agent steps, 1 env, seed 10000
+Pong_sl_v_ae_s0:
+  file: Pong_sl_v_ae_s0.pt
+  game: Pong
+  variant: '[SL+V+AE]'
+  pretraining: sl_v_ae
+  updates: 50000
+  cache_key: 886e7b20d05dd562
+  return_space:
+    gamma: 0.99
+    transformed: true
+    clip_rewards: false
+    reward_shift: 0.0
+  wall_time_s: 8363
+  accuracy: 0.9812
+  command: python -m torchrl_saev.pretrain game=Pong +method=sl_v_ae_all seed=0 demos.root=/work/shared/atari_human_demo
+    demos.download=false run_dir=/work/runs_pre4/Pong_sl_v_ae_s0
+  commit: 5665f47399b058554ff925cf4b7a735164fc21f0
+  machine: 2 cores, AMD EPYC
+  size_bytes: 16195263
+  sha256: 6142cb4d0ad0c3e449c0bd48ce6ad0e7aec01d9d4e1832346e90fd723629c4a3
+  step0_score: -19.0
+  step0_games: 18
+  step0_test: 25,000 agent steps, 1 env, seed 10000
