@@ -22,14 +22,10 @@ from pathlib import Path
 
 from torchrl_saev.artefacts.run_dir import RunDir
 from torchrl_saev.reporting.results_page import PublishedRun, published_runs
-from torchrl_saev.reporting.runs import format_steps
+from torchrl_saev.reporting.runs import format_steps, markdown_row
 
 #: what the probe's cell shows at a test, in this order
 PROBED = ("kl", "demo_accuracy", "entropy")
-
-
-def _row(cells: Sequence[object]) -> str:
-    return "| " + " | ".join(str(c) for c in cells) + " |"
 
 
 def probe_rows(run: Path) -> list[dict[str, float]]:
@@ -57,12 +53,15 @@ def score_rows(runs: Sequence[PublishedRun], references: Sequence[PublishedRun])
     """Testing score per test step (the candidates' steps) and agent steps/s."""
     last = max(s for r in runs for s in r.scores)
     labels = column_labels(runs)
-    lines = [_row(["run", *labels, "agent steps/s"]), _row(["---"] * (len(labels) + 2))]
+    lines = [
+        markdown_row(["run", *labels, "agent steps/s"]),
+        markdown_row(["---"] * (len(labels) + 2)),
+    ]
     for run, cut in [(r, False) for r in runs] + [(r, True) for r in references]:
         by_label = {format_steps(s): v for s, v in run.scores.items() if s <= last or not cut}
         cells = [f"{by_label[k]:.1f}" if k in by_label else "" for k in labels]
         name = f"`{run.path.name}`" + (f" (its first {labels[-1]})" if cut else "")
-        lines.append(_row([name, *cells, run.summary.get("steps_per_s", "")]))
+        lines.append(markdown_row([name, *cells, run.summary.get("steps_per_s", "")]))
     return lines
 
 
@@ -70,8 +69,8 @@ def probe_table(runs: Sequence[PublishedRun]) -> list[str]:
     """Per candidate with a probe, at each test step: KL / demo accuracy / entropy."""
     labels = column_labels(runs)
     lines = [
-        _row(["run (KL / demo accuracy / entropy)", *labels]),
-        _row(["---"] * (len(labels) + 1)),
+        markdown_row(["run (KL / demo accuracy / entropy)", *labels]),
+        markdown_row(["---"] * (len(labels) + 1)),
     ]
     for run in runs:
         rows = probe_rows(run.path)
@@ -79,7 +78,7 @@ def probe_table(runs: Sequence[PublishedRun]) -> list[str]:
             continue
         at = {format_steps(step): nearest_row(rows, step) for step in run.scores}
         cells = [" / ".join(f"{at[k][p]:.3f}" for p in PROBED) if k in at else "" for k in labels]
-        lines.append(_row([f"`{run.path.name}`", *cells]))
+        lines.append(markdown_row([f"`{run.path.name}`", *cells]))
     return lines
 
 

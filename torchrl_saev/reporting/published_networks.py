@@ -21,6 +21,7 @@ from typing import Any
 import yaml
 
 import torchrl_saev.pretraining.published as published
+from torchrl_saev.reporting.runs import markdown_row
 from torchrl_saev.training.testing_score import GymTestingPlayer, TestingScore
 
 PRETRAINED = "pretrained"
@@ -87,10 +88,6 @@ def publish_run(
     return {**entry, **step0}
 
 
-def _row(cells: list[object]) -> str:
-    return "| " + " | ".join(str(c) for c in cells) + " |"
-
-
 def networks_table(results: Path) -> list[str]:
     """One row per network in ``<results>/pretrained/manifest.yaml``."""
     entries = published.read_manifest(Path(results) / PRETRAINED)
@@ -108,11 +105,11 @@ def networks_table(results: Path) -> list[str]:
         "machine",
         "commit",
     ]
-    lines = [_row(header), _row(["---"] * len(header))]
+    lines = [markdown_row(header), markdown_row(["---"] * len(header))]
     for name, e in entries.items():
         score = f"{e['step0_score']} ({e['step0_games']})" if "step0_score" in e else ""
         lines.append(
-            _row(
+            markdown_row(
                 [
                     f"`{name}`",
                     e.get("game", ""),

@@ -29,7 +29,7 @@ import csv
 import shutil
 import statistics
 import sys
-from collections.abc import Iterable, Sequence
+from collections.abc import Sequence
 from pathlib import Path
 
 import yaml
@@ -47,6 +47,7 @@ from torchrl_saev.reporting.published_networks import (
 from torchrl_saev.reporting.runs import (
     ReportError,
     format_steps,
+    markdown_row,
     method_sort_key,
     read_scalar,
     read_scores,
@@ -219,31 +220,29 @@ def published_runs(results: Path) -> list[PublishedRun]:
     return sorted(runs, key=lambda r: (r.game, method_sort_key(r.method), r.seed))
 
 
-def _row(cells: Iterable[object]) -> str:
-    return "| " + " | ".join(str(c) for c in cells) + " |"
-
-
 def score_table(runs: Sequence[PublishedRun], game: str, results: Path) -> list[str]:
     """Each run's testing score at every evaluation (a blank where it has none), the
     random policy's and the demonstrations' on the same game."""
     mine = [r for r in runs if r.game == game]
     steps = sorted({s for r in mine for s in r.scores})
     lines = [
-        _row(["method", "seed", *map(format_steps, steps), "run"]),
-        _row(["---"] * (len(steps) + 3)),
+        markdown_row(["method", "seed", *map(format_steps, steps), "run"]),
+        markdown_row(["---"] * (len(steps) + 3)),
     ]
     for run in mine:
         cells = [f"{run.scores[s]:.1f}" if s in run.scores else "" for s in steps]
-        lines.append(_row([run.method, run.seed, *cells, f"`runs/{run.path.name}`"]))
+        lines.append(markdown_row([run.method, run.seed, *cells, f"`runs/{run.path.name}`"]))
     for row in _read_csv(results / "random.csv"):
         if row["game"] == game:
             label = f"random policy ({int(row['steps']):,} steps, {row['games']} games)"
-            lines.append(_row([label, "", f"{float(row['score']):.1f}", *[""] * len(steps)]))
+            lines.append(
+                markdown_row([label, "", f"{float(row['score']):.1f}", *[""] * len(steps)])
+            )
     for row in _read_csv(results / "demos.csv"):
         if row["game"] == game:
             label = f"human demonstrations, ids {row['ids']} (Table 1: min / mean / max)"
             scores = f"{row['min']} / {row['mean']} / {row['max']}"
-            lines.append(_row([label, "", scores, *[""] * len(steps)]))
+            lines.append(markdown_row([label, "", scores, *[""] * len(steps)]))
     return lines
 
 
@@ -251,7 +250,7 @@ def runs_table(runs: Sequence[PublishedRun]) -> list[str]:
     """Per run: agent steps/s, SIL:A3C ratio, wall time, machine, commit, the network it
     started from, what else ran beside it, command."""
     lines = [
-        _row(
+        markdown_row(
             [
                 "game",
                 "method",
@@ -266,7 +265,7 @@ def runs_table(runs: Sequence[PublishedRun]) -> list[str]:
                 "command",
             ]
         ),
-        _row(["---"] * 11),
+        markdown_row(["---"] * 11),
     ]
     for run in runs:
         s = run.summary
@@ -277,7 +276,7 @@ def runs_table(runs: Sequence[PublishedRun]) -> list[str]:
         )
         hours = (s.get("wall_time_s") or 0) / 3600
         lines.append(
-            _row(
+            markdown_row(
                 [
                     run.game,
                     run.method,
@@ -299,7 +298,7 @@ def runs_table(runs: Sequence[PublishedRun]) -> list[str]:
 def pretrain_table(results: Path) -> list[str]:
     rows = _read_csv(results / "pretrain.csv")
     lines = [
-        _row(
+        markdown_row(
             [
                 "game",
                 "pre-training",
@@ -311,13 +310,13 @@ def pretrain_table(results: Path) -> list[str]:
                 "what else ran",
             ]
         ),
-        _row(["---"] * 8),
+        markdown_row(["---"] * 8),
     ]
     for r in rows:
         wall = f"{int(r['wall_time_s']) / 60:.0f} min" if r["wall_time_s"] else "?"
         network = f"`{r['network']}`" if r.get("network") else "not published"
         cells = [r["game"], r["pretraining"], r["updates"], r["accuracy"], r["losses"], wall]
-        lines.append(_row([*cells, network, r.get("beside") or "not recorded"]))
+        lines.append(markdown_row([*cells, network, r.get("beside") or "not recorded"]))
     return lines
 
 

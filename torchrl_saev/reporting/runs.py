@@ -92,6 +92,11 @@ def method_sort_key(method: str) -> tuple[int, str]:
     return (len(METHOD_ORDER), method)
 
 
+def markdown_row(cells: Iterable[object]) -> str:
+    """One row of a markdown table: ``| a | b |``."""
+    return "| " + " | ".join(str(c) for c in cells) + " |"
+
+
 def format_steps(step: float) -> str:
     """``1000000 -> "1M"``, ``2500000 -> "2.5M"``, ``500000 -> "500k"``, ``20 -> "20"``."""
     for scale, suffix in ((1e9, "G"), (1e6, "M"), (1e3, "k")):
