@@ -321,3 +321,30 @@ def test_a_resumed_run_passes_its_wandb_run_id(tmp_path):
     assert before["scores"] == [(200, 1.0), (400, 2.0)] and after["scores"] == [(400, 3.0)]
     assert_same_scores(last_per_step(before["scores"] + after["scores"]), tmp_path)
     assert before["config"]["algo.name"] == "a3c" and "algo.name" not in after["config"]
+
+
+@pytest.mark.parametrize("backend", ["wandb", "mlflow"])
+def test_a_finished_training_ends_its_run_before_the_process_exits(tmp_path, backend):
+    """The run is closed by ``train()`` itself: a W&B run's exit record and MLflow's
+    FINISHED status do not wait for the exit hooks, which may not get to write them."""
+    pytest.importorskip(backend, reason=f"the optional extra torchrl_saev[{backend}]")
+    trainer = cartpole_trainer(
+        tmp_path,
+        f"logger.backend={backend}",
+        "logger.mode=offline",
+        "total_steps=40",
+        "eval.interval=40",
+        "eval.steps=20",
+        "eval.at_start=false",
+        "eval.background=false",
+        "collector.num_actors=2",
+        "collector.num_workers=1",
+    )
+    trainer.train()
+    if backend == "wandb":
+        (run,) = wandb_runs(tmp_path / "logs")
+        assert run["ended"] and run["scores"] == [(40, trainer.last_score.score)]
+    else:
+        client, (run,) = mlflow_store(tmp_path / "logs")
+        assert run.info.status == "FINISHED"
+        assert mlflow_scores(client, run) == [(40, trainer.last_score.score)]

@@ -325,6 +325,9 @@ class Trainer:
             self.testing.close()
             if self._video_logging is not None:
                 self._video_logging.join()
+        # its W&B / MLflow run ends here, as finished, not in the exit hooks: W&B's
+        # wrote no exit record in one CI run of a loaded machine (stop 36)
+        self.logger.close()
         return self.last_score
 
     def _retest_checkpoint(self) -> None:
