@@ -8,6 +8,7 @@ from __future__ import annotations
 import importlib.util
 import json
 import struct
+import time
 from collections.abc import Iterator
 from pathlib import Path
 
@@ -242,13 +243,15 @@ def wandb_records(path: Path) -> Iterator:
     from wandb.proto import wandb_internal_pb2
 
     data = path.read_bytes()
-    assert data[:4] == b":W&B", f"{path} is not a W&B transaction log"
+    assert data[:4] == b":W&B"[: len(data)], f"{path} is not a W&B transaction log"
     pos, parts = 7, []
     while pos + 7 <= len(data):
         if WANDB_BLOCK - pos % WANDB_BLOCK < 7:
             pos += WANDB_BLOCK - pos % WANDB_BLOCK
             continue
         length, kind = struct.unpack_from("<HB", data, pos + 4)
+        if pos + 7 + length > len(data):  # a log still being written out
+            return
         parts.append(data[pos + 7 : pos + 7 + length])
         pos += 7 + length
         if kind in (1, 4):
@@ -262,28 +265,45 @@ def wandb_runs(log_dir: Path) -> list[dict]:
     """Each offline run folder of ``<log_dir>/wandb``, oldest first: its run id and name,
     its ``test/score`` rows as ``(test/step, value)``, its config entries, whether it
     ended."""
-    runs = []
-    for folder in sorted((log_dir / "wandb").glob("offline-run-*")):
-        (path,) = folder.glob("run-*.wandb")
-        run = {"scores": [], "config": {}, "ended": False}
-        for record in wandb_records(path):
-            kind = record.WhichOneof("record_type")
-            if kind == "run":
-                run.update(id=record.run.run_id, name=record.run.display_name)
-            elif kind == "history":
-                row = {
-                    i.key or "/".join(i.nested_key): json.loads(i.value_json)
-                    for i in record.history.item
-                }
-                if "test/score" in row:
-                    run["scores"].append((row["test/step"], row["test/score"]))
-            elif kind == "config":
-                run["config"].update(
-                    {i.key: json.loads(i.value_json) for i in record.config.update}
-                )
-            run["ended"] |= kind == "exit"
-        runs.append(run)
-    return runs
+    return [read_wandb_run(folder) for folder in sorted((log_dir / "wandb").glob("offline-run-*"))]
+
+
+def read_wandb_run(folder: Path) -> dict:
+    (path,) = folder.glob("run-*.wandb")
+    run = {"scores": [], "config": {}, "ended": False}
+    for record in wandb_records(path):
+        kind = record.WhichOneof("record_type")
+        if kind == "run":
+            run.update(id=record.run.run_id, name=record.run.display_name)
+        elif kind == "history":
+            row = {
+                i.key or "/".join(i.nested_key): json.loads(i.value_json)
+                for i in record.history.item
+            }
+            if "test/score" in row:
+                run["scores"].append((row["test/step"], row["test/score"]))
+        elif kind == "config":
+            run["config"].update({i.key: json.loads(i.value_json) for i in record.config.update})
+        run["ended"] |= kind == "exit"
+    return run
+
+
+def finished_wandb_runs(log_dir: Path, count: int, timeout: float = 60.0) -> list[dict]:
+    """:func:`wandb_runs` once ``count`` runs have ended, read in the process that
+    finished them. wandb 0.31's ``finish()`` returns once its exit record is sent:
+    wandb-core writes the run's transaction log out when it closes the run's stream,
+    after a ``ServerInformFinishRequest`` that ``finish()`` publishes without waiting
+    (``service_connection.inform_finish``); read at once, the log of a run just
+    finished was empty about one time in two, on CI and here under pytest's output
+    capture. After ``timeout`` seconds, the runs
+    as they are."""
+    deadline = time.monotonic() + timeout
+    while True:
+        runs = wandb_runs(log_dir)
+        done = len(runs) == count and all(r["ended"] for r in runs)
+        if done or time.monotonic() > deadline:
+            return runs
+        time.sleep(0.1)
 
 
 @pytest.mark.slow
@@ -315,7 +335,7 @@ def test_a_resumed_run_passes_its_wandb_run_id(tmp_path):
     second._record([result(400, 3.0)])
     second.logger.close()
     # offline, each part of the run is a folder of its own with the run's id
-    before, after = wandb_runs(tmp_path / "logs")
+    before, after = finished_wandb_runs(tmp_path / "logs", 2)
     assert before["id"] == after["id"] == first.logger.experiment.id
     assert before["name"] == after["name"] == tmp_path.name
     assert before["scores"] == [(200, 1.0), (400, 2.0)] and after["scores"] == [(400, 3.0)]
@@ -342,7 +362,7 @@ def test_a_finished_training_ends_its_run_before_the_process_exits(tmp_path, bac
     )
     trainer.train()
     if backend == "wandb":
-        (run,) = wandb_runs(tmp_path / "logs")
+        (run,) = finished_wandb_runs(tmp_path / "logs", 1)
         assert run["ended"] and run["scores"] == [(40, trainer.last_score.score)]
     else:
         client, (run,) = mlflow_store(tmp_path / "logs")
