@@ -90,3 +90,26 @@ Pong_sl_v_ae_s0:
   step0_score: -19.0
   step0_games: 18
   step0_test: 25,000 agent steps, 1 env, seed 10000
+MsPacman_sl_s0:
+  file: MsPacman_sl_s0.pt
+  game: MsPacman
+  variant: '[SL]'
+  pretraining: sl
+  updates: 50000
+  cache_key: eb470070b14cd419
+  return_space:
+    gamma: 0.99
+    transformed: true
+    clip_rewards: false
+    reward_shift: 0.0
+  wall_time_s: 3244
+  accuracy: 0.9844
+  command: python -m torchrl_saev.pretrain game=MsPacman +method=sl_all seed=0 demos.root=/work/shared/atari_human_demo
+    demos.download=false run_dir=/work/runs_s37/MsPacman_sl_s0
+  commit: dd2e89fad195beb4e9f8f94138b66b6f0f175e0f
+  machine: 2 cores, AMD EPYC
+  size_bytes: 16201407
+  sha256: 0be33439ad7e0358a071443147bc347d7459858da3b85ac720d4fafcc6af66b6
+  step0_score: 792.1
+  step0_games: 39
+  step0_test: 25,000 agent steps, 1 env, seed 10000
