@@ -93,8 +93,21 @@ def _out_of_space(err: BaseException, directory: Path) -> bool:
     return False
 
 
+def _umask() -> int:
+    # os.umask can only be read by setting it: done once, at import, before any thread
+    mask = os.umask(0o022)
+    os.umask(mask)
+    return mask
+
+
+#: what ``open(path, "w")`` gives a new file; ``mkstemp``'s temp files are 0600, which
+#: would leave every checkpoint, scores.csv and published network unreadable to the group
+FILE_MODE = 0o666 & ~_umask()
+
+
 def atomic_write(path: str | os.PathLike, write) -> Path:
-    """Calls ``write(file_object)`` on a temp file beside ``path`` then renames it to ``path``.
+    """Calls ``write(file_object)`` on a temp file beside ``path`` then renames it to ``path``,
+    with the permissions ``open(path, "w")`` would give it.
 
     A full disk raises ``OSError(errno.ENOSPC, "no space left on <mount point> while
     writing <path>")``, however ``write`` reported it; the temp file is removed and
@@ -108,6 +121,7 @@ def atomic_write(path: str | os.PathLike, write) -> Path:
             time.sleep(float(os.environ.get("TORCHRL_SAEV_SLOW_WRITES", 0)))
             f.flush()
             os.fsync(f.fileno())
+        os.chmod(tmp, FILE_MODE)
         os.replace(tmp, path)
     except BaseException as err:
         # measured before the temp file is removed, which frees what it took
