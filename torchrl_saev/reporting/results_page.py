@@ -342,18 +342,27 @@ def main(argv: Sequence[str] | None = None) -> int:
     commands = parser.add_subparsers(dest="action", required=True)
     collect = commands.add_parser("collect", help="copy runs' small files into <into>/runs")
     collect.add_argument("paths", nargs="+", type=Path)
-    collect.add_argument("--into", type=Path, required=True)
+    collect.add_argument(
+        "--into", type=Path, required=True, help="the results folder, e.g. docs/results"
+    )
     collect.add_argument("--beside", default="", help="what else ran on the machine meanwhile")
     pretrain = commands.add_parser("pretrain", help="append a pre-training to pretrain.csv")
     pretrain.add_argument("run_dir", type=Path)
-    pretrain.add_argument("--into", type=Path, required=True)
+    pretrain.add_argument(
+        "--into", type=Path, required=True, help="the results folder, e.g. docs/results"
+    )
     pretrain.add_argument("--wall-time", type=float, default=None, help="seconds, if unknown")
     pretrain.add_argument("--network", default="", help="its published network's short name")
     pretrain.add_argument("--beside", default="", help="what else ran on the machine meanwhile")
     publish = commands.add_parser("publish", help="publish a pre-training's network")
     publish.add_argument("run_dir", type=Path)
     publish.add_argument("--name", required=True, help="short name, e.g. MsPacman_sl_v_ae_s0")
-    publish.add_argument("--into", type=Path, required=True)
+    publish.add_argument(
+        "--into",
+        type=Path,
+        required=True,
+        help="the results folder, e.g. docs/results: the network goes in <into>/pretrained",
+    )
     publish.add_argument("--test-steps", type=int, default=STEP0_STEPS)
     for key in ("command", "commit", "machine"):
         publish.add_argument(f"--{key}", help=f"the pre-training's {key}, if not recorded")
