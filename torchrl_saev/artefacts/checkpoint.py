@@ -94,7 +94,7 @@ def _out_of_space(err: BaseException, directory: Path) -> bool:
 
 
 def _umask() -> int:
-    # os.umask can only be read by setting it: done once, at import, before any thread
+    # os.umask can only be read by setting it: read once, at import, and set straight back
     mask = os.umask(0o022)
     os.umask(mask)
     return mask
