@@ -295,8 +295,7 @@ def finished_wandb_runs(log_dir: Path, count: int, timeout: float = 60.0) -> lis
     after a ``ServerInformFinishRequest`` that ``finish()`` publishes without waiting
     (``service_connection.inform_finish``); read at once, the log of a run just
     finished was empty about one time in two, on CI and here under pytest's output
-    capture. After ``timeout`` seconds, the runs
-    as they are."""
+    capture. After ``timeout`` seconds, the runs as they are."""
     deadline = time.monotonic() + timeout
     while True:
         runs = wandb_runs(log_dir)

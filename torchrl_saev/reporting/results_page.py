@@ -337,20 +337,19 @@ def tables(results: Path) -> str:
     return "\n".join(out)
 
 
+RESULTS_FOLDER = "the results folder, e.g. docs/results"
+
+
 def main(argv: Sequence[str] | None = None) -> int:
     parser = argparse.ArgumentParser(prog="python -m torchrl_saev.reporting.results_page")
     commands = parser.add_subparsers(dest="action", required=True)
     collect = commands.add_parser("collect", help="copy runs' small files into <into>/runs")
     collect.add_argument("paths", nargs="+", type=Path)
-    collect.add_argument(
-        "--into", type=Path, required=True, help="the results folder, e.g. docs/results"
-    )
+    collect.add_argument("--into", type=Path, required=True, help=RESULTS_FOLDER)
     collect.add_argument("--beside", default="", help="what else ran on the machine meanwhile")
     pretrain = commands.add_parser("pretrain", help="append a pre-training to pretrain.csv")
     pretrain.add_argument("run_dir", type=Path)
-    pretrain.add_argument(
-        "--into", type=Path, required=True, help="the results folder, e.g. docs/results"
-    )
+    pretrain.add_argument("--into", type=Path, required=True, help=RESULTS_FOLDER)
     pretrain.add_argument("--wall-time", type=float, default=None, help="seconds, if unknown")
     pretrain.add_argument("--network", default="", help="its published network's short name")
     pretrain.add_argument("--beside", default="", help="what else ran on the machine meanwhile")
@@ -361,7 +360,7 @@ def main(argv: Sequence[str] | None = None) -> int:
         "--into",
         type=Path,
         required=True,
-        help="the results folder, e.g. docs/results: the network goes in <into>/pretrained",
+        help=f"{RESULTS_FOLDER}: the network goes in <into>/pretrained",
     )
     publish.add_argument("--test-steps", type=int, default=STEP0_STEPS)
     for key in ("command", "commit", "machine"):
