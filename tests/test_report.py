@@ -31,6 +31,7 @@ from torchrl_saev.reporting import (
     steps_to_threshold,
     summarise_runs,
 )
+from torchrl_saev.reporting.runs import head_start_label
 from torchrl_saev.reporting.runs import testing_protocol as protocol_of
 from torchrl_saev.reporting.training_log import plot_training_log
 
@@ -48,6 +49,7 @@ def write_run(
     algo: tuple[str, str] = ("a3ctb_sil", "A3CTB+SIL"),
     pretrain: tuple[str, str | None] = ("none", None),
     transfer: str = "all",
+    head_start: str = "",
     header: str = HEADER,
 ) -> Path:
     run = root / name
@@ -57,7 +59,7 @@ def write_run(
         f"game: {game}\nseed: {seed}\ntotal_steps: 100\n"
         f"algo:\n  name: {algo[0]}\n  label: {algo[1]}\n"
         f"pretrain:\n  name: {pretrain[0]}{label}\n"
-        f"transfer:\n  name: {transfer}\n"
+        f"transfer:\n  name: {transfer}\n{head_start}"
     )
     lines = [header] + [f"{s},{v},2,{i * 1.5}" for i, (s, v) in enumerate(rows)]
     run.joinpath("scores.csv").write_text("\n".join(lines) + "\n")
@@ -129,6 +131,43 @@ def test_find_runs_groups_by_game_and_method(tmp_path: Path) -> None:
         ("Pong", "[SL+V]"),
     ]
     assert [r.seed for r in groups[("Pong", "A3C")]] == [0, 1]
+
+
+def test_the_head_start_options_name_themselves_after_the_method() -> None:
+    off = dict(critic_warmup=0, kl_coeff=0.0, kl_decay_steps=None, kl_target=None)
+    assert head_start_label({}) == head_start_label(off) == ""
+    assert head_start_label({**off, "kl_coeff": 1.0, "kl_decay_steps": 1_000_000}) == (
+        "KL 1 to 0 over 1M"
+    )
+    assert head_start_label({"kl_coeff": 0.1}) == "KL 0.1"
+    assert head_start_label({"kl_coeff": 0.5, "kl_target": 0.02}) == "KL held at 0.02"
+    assert head_start_label(
+        {
+            "critic_warmup": 20_000,
+            "square_avg_floor_steps": 300_000,
+            "demo_coeff": 1.0,
+            "demo_decay_steps": 1_000_000,
+            "lr_scale": 0.1,
+            "lr_scale_steps": 50_000,
+            "hold_square_avg_steps": 20_000,
+        }
+    ) == (
+        "critic warm-up 20k, lr x0.1 for 50k, mean square held 20k, "
+        "mean-square floor over 300k, demo NLL 1 to 0 over 1M"
+    )
+    assert method_label("A3CTB+SIL", "sl", "[SL]", "all", True, "KL 1") == "[SL] + KL 1"
+    assert method_label("A3CTB+SIL", "sl", "[SL]", "no_fc", False, "KL 1") == (
+        "[SL] no fc, D empty + KL 1"
+    )
+
+
+def test_a_head_start_option_makes_a_run_another_method_not_another_seed(tmp_path: Path) -> None:
+    kl = "  kl_coeff: 1.0\n  kl_decay_steps: 1000000\n"
+    write_run(tmp_path, "paper", SEED0, pretrain=("sl", "[SL]"))
+    write_run(tmp_path, "kl", SEED1, pretrain=("sl", "[SL]"), head_start=kl)
+    groups = group_runs(find_runs([tmp_path]))
+    assert list(groups) == [("Pong", "[SL]"), ("Pong", "[SL] + KL 1 to 0 over 1M")]
+    assert [r.path.name for r in groups[("Pong", "[SL] + KL 1 to 0 over 1M")]] == ["kl"]
 
 
 def test_two_runs_of_one_seed_are_an_error(tmp_path: Path) -> None:

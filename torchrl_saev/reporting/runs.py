@@ -65,6 +65,7 @@ def method_label(
     pretrain_label: str | None,
     transfer_name: str,
     demos_in_memory: bool | None = None,
+    head_start: str = "",
 ) -> str:
     """The paper's name of a method.
 
@@ -73,16 +74,51 @@ def method_label(
     ``[AE]`` never trains fc2/fc3, so the paper names it without ``" no fc"``.
     ``demos_in_memory`` (``None``: no SIL memory) marks what differs from the paper: the
     demonstrations in D without pre-training (``", demos in D"``), or a pre-trained run
-    whose D starts empty (``", D empty"``).
+    whose D starts empty (``", D empty"``). ``head_start`` (:func:`head_start_label`) names
+    the ``transfer.*`` options beyond the paper that are on (``"[SL] + KL 1 to 0 over 1M"``),
+    so that such a run is never averaged with the paper's method as another seed of it.
     """
     if pretrain_name == "none":
-        return f"{algo_label}, demos in D" if demos_in_memory else algo_label
-    if not pretrain_label:
+        label = f"{algo_label}, demos in D" if demos_in_memory else algo_label
+    elif not pretrain_label:
         raise ReportError(f"pre-training {pretrain_name!r} has no label (pretrain.label)")
-    label = pretrain_label
-    if transfer_name == "no_fc" and pretrain_name != "ae":
-        label = f"{pretrain_label} no fc"
-    return f"{label}, D empty" if demos_in_memory is False else label
+    else:
+        label = pretrain_label
+        if transfer_name == "no_fc" and pretrain_name != "ae":
+            label = f"{pretrain_label} no fc"
+        if demos_in_memory is False:
+            label = f"{label}, D empty"
+    return f"{label} + {head_start}" if head_start else label
+
+
+def _annealed_label(name: str, coeff: float, decay_steps: Any) -> str:
+    if decay_steps is None:
+        return f"{name} {coeff:g}"
+    return f"{name} {coeff:g} to 0 over {format_steps(decay_steps)}"
+
+
+def head_start_label(transfer: Mapping[str, Any]) -> str:
+    """The ``transfer.*`` options beyond the paper (``HeadStartConfig``) that a run's
+    ``transfer`` settings turn on, in short (``"KL 1 to 0 over 1M"``); ``""`` for the
+    paper's method, and for configs written before the options existed."""
+    get = transfer.get
+    parts = []
+    if get("critic_warmup"):
+        parts.append(f"critic warm-up {format_steps(get('critic_warmup'))}")
+    if get("kl_coeff"):
+        if get("kl_target") is not None:
+            parts.append(f"KL held at {get('kl_target'):g}")
+        else:
+            parts.append(_annealed_label("KL", get("kl_coeff"), get("kl_decay_steps")))
+    if get("lr_scale", 1.0) != 1.0 and get("lr_scale_steps"):
+        parts.append(f"lr x{get('lr_scale'):g} for {format_steps(get('lr_scale_steps'))}")
+    if get("hold_square_avg_steps"):
+        parts.append(f"mean square held {format_steps(get('hold_square_avg_steps'))}")
+    if get("square_avg_floor_steps"):
+        parts.append(f"mean-square floor over {format_steps(get('square_avg_floor_steps'))}")
+    if get("demo_coeff"):
+        parts.append(_annealed_label("demo NLL", get("demo_coeff"), get("demo_decay_steps")))
+    return ", ".join(parts)
 
 
 def method_sort_key(method: str) -> tuple[int, str]:
@@ -160,6 +196,7 @@ def run_identity(config: Mapping[str, Any], path: Path) -> tuple[str, int, str]:
         pretrain_label=_select(config, "pretrain.label", path, required=False),
         transfer_name=str(_select(config, "transfer.name", path, required=False) or "all"),
         demos_in_memory=_demos_in_memory(config),
+        head_start=head_start_label(setting(config, "transfer", default={})),
     )
     return game, seed, label
 
