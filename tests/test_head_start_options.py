@@ -376,3 +376,21 @@ def test_an_adapted_kl_coefficient_continues_across_a_resume(tmp_path):
     hold_transferred_policy(resumed)
     assert float(again.kl_coeff) == 0.125
     assert resumed.extra_state["transfer_kl_coeff"] is again.kl_coeff  # saved as it adapts
+
+
+def test_the_winning_method_is_sl_all_with_the_kl_candidate_and_turns_back_into_the_paper():
+    """``+method=sl_all_kl`` (issue 27's winner) is ``+method=sl_all +candidate=kl_decay_1m``
+    to the last key; ``candidate=paper`` on top of it gives the paper's [SL] all back."""
+
+    def composed(*overrides: str) -> dict:
+        with initialize_config_dir(config_dir=CONF_DIR, version_base=None):
+            cfg = compose("config", overrides=["+exp=mspacman", *overrides])
+        return OmegaConf.to_container(cfg, resolve=False)
+
+    winner = composed("+method=sl_all_kl")
+    assert winner == composed("+method=sl_all", "+candidate=kl_decay_1m")
+    assert (winner["transfer"]["kl_coeff"], winner["transfer"]["kl_decay_steps"]) == (
+        1.0,
+        1_000_000,
+    )
+    assert composed("+method=sl_all_kl", "candidate=paper") == composed("+method=sl_all")
