@@ -66,11 +66,11 @@ transfer:
   normalize_fc2: auto
 game: MsPacman
 seed: 0
-total_steps: 300000
+total_steps: 1000000
 device: cpu
 precision: fp32
 resume: null
-run_dir: /work/runs_s37/sweep/MsPacman_sl_all_kl_decay_1m_s0
+run_dir: /work/runs_s38/MsPacman_sl_all_kl_decay_1m_s0
 env:
   input_size: 88
   frame_stack: 4
@@ -106,7 +106,7 @@ eval:
   video: false
 logger:
   backend: csv
-  dir: /work/runs_s37/sweep/MsPacman_sl_all_kl_decay_1m_s0/logs
+  dir: /work/runs_s38/MsPacman_sl_all_kl_decay_1m_s0/logs
   project: torchrl_saev
   run_name: null
   mode: online

@@ -1,8 +1,9 @@
-- started: '2026-12-21T15:14:16+00:00'
-  command: python -m torchrl_saev.train -m +sweep=head_start game=MsPacman +method=sl_all
+- started: '2026-12-21T17:12:43+00:00'
+  command: python -m torchrl_saev.train game=MsPacman +method=sl_all seed=0 +sweep=evidence
+    +candidate=kl_decay_1m transfer.probe.interval=10000 transfer.probe.updates=false
     pretrain.checkpoint=MsPacman_sl_s0 demos.root=/work/shared/atari_human_demo demos.download=false
-    +candidate=kl_decay_1m
-  commit: dd2e89fad195beb4e9f8f94138b66b6f0f175e0f
+    hydra.run.dir=/work/runs_s38/MsPacman_sl_all_kl_decay_1m_s0
+  commit: 5c2a84ccea0937795421ae882ec2b915abe55f8a
   modified: false
   version: 0.1.0
   host: vm
