@@ -91,7 +91,7 @@ def method_label(
     return f"{label} + {head_start}" if head_start else label
 
 
-def _annealed_label(name: str, coeff: float, decay_steps: Any) -> str:
+def _annealed_label(name: str, coeff: float, decay_steps: int | None) -> str:
     if decay_steps is None:
         return f"{name} {coeff:g}"
     return f"{name} {coeff:g} to 0 over {format_steps(decay_steps)}"
