@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import argparse
+import dataclasses
 from pathlib import Path
 
 import numpy as np
@@ -34,6 +35,7 @@ from torchrl_saev.reporting import (
 from torchrl_saev.reporting.runs import head_start_label
 from torchrl_saev.reporting.runs import testing_protocol as protocol_of
 from torchrl_saev.reporting.training_log import plot_training_log
+from torchrl_saev.training.config import HeadStartConfig
 
 HEADER = "step,score,games,wall_time"
 CONF = Path(__file__).resolve().parents[1] / "conf"
@@ -159,6 +161,19 @@ def test_the_head_start_options_name_themselves_after_the_method() -> None:
     assert method_label("A3CTB+SIL", "sl", "[SL]", "no_fc", False, "KL 1") == (
         "[SL] no fc, D empty + KL 1"
     )
+
+
+def test_every_head_start_option_of_the_schema_has_a_label() -> None:
+    """A new ``HeadStartConfig`` option must name itself in the report, or its runs would be
+    averaged with the paper's method again: each option (its companion settings given a
+    value too) gives a label of its own."""
+    companions = {"kl_decay_steps", "kl_target", "lr_scale_steps", "demo_decay_steps", "probe"}
+    # an option's setting that turns it on, where ``10`` does not
+    turned_on = {"lr_scale": {"lr_scale": 0.1, "lr_scale_steps": 10}}
+    options = [f.name for f in dataclasses.fields(HeadStartConfig) if f.name not in companions]
+    labels = {name: head_start_label(turned_on.get(name, {name: 10})) for name in options}
+    assert all(labels.values()), labels
+    assert len(set(labels.values())) == len(options), labels
 
 
 def test_a_head_start_option_makes_a_run_another_method_not_another_seed(tmp_path: Path) -> None:
