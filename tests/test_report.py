@@ -273,6 +273,27 @@ def test_figure_lines_are_the_computed_means(tmp_path: Path, two_seeds: Path) ->
     np.testing.assert_allclose(fig.axes[0].lines[0].get_ydata(), [0.0, 10.0, 30.0])
 
 
+def test_a_method_beyond_the_paper_is_drawn_in_its_paper_methods_colour(tmp_path: Path) -> None:
+    pretrained = {"pretrain": ("sl", "[SL]")}
+    write_run(tmp_path, "paper", SEED0, **pretrained)
+    for name, steps in (("kl_1m", 1_000_000), ("kl_500k", 500_000)):
+        head_start = f"  kl_coeff: 1.0\n  kl_decay_steps: {steps}\n"
+        write_run(tmp_path, name, SEED1, head_start=head_start, **pretrained)
+    write_run(tmp_path, "baseline", SEED1)
+    fig = plot_curves(compute_curves(find_runs([tmp_path])))
+    lines = {line.get_label().split(" (n=")[0]: line for line in fig.axes[0].lines}
+    sl, kl_1m, kl_500k = (
+        lines["[SL]"],
+        lines["[SL] + KL 1 to 0 over 1M"],
+        lines["[SL] + KL 1 to 0 over 500k"],
+    )
+    assert kl_1m.get_color() == kl_500k.get_color() == sl.get_color()
+    assert lines["A3CTB+SIL"].get_color() != sl.get_color()
+    # sorted: "... over 1M" before "... over 500k"
+    assert [line.get_linestyle() for line in (sl, kl_1m, kl_500k)] == ["-", "--", ":"]
+    assert lines["A3CTB+SIL"].get_linestyle() == "-"
+
+
 def test_build_report_writes_png_svg_and_table(tmp_path: Path, two_seeds: Path) -> None:
     write_run(two_seeds, "3_Pong_new", [], seed=2)  # just started: skipped, not an error
     outputs = build_report([two_seeds], tmp_path / "out", steps=[10], threshold=10.0, svg=True)

@@ -127,6 +127,31 @@ def _color(method: str) -> tuple[float, ...]:
     return matplotlib.colormaps["tab20"]((2 * index) % 20 + (2 * index) // 20)
 
 
+# Line styles of the methods beyond the paper that extend one paper method, in turn.
+_VARIANT_STYLES = ("--", ":", "-.", (0, (5, 1, 1, 1, 1, 1)))
+
+
+def line_styles(methods: Iterable[str]) -> dict[str, tuple[tuple[float, ...], object]]:
+    """Each method's ``(colour, line style)`` in one figure.
+
+    A paper method is a solid line in its own colour. A method beyond the paper, named
+    ``"<paper method> + <options>"`` (``method_label``'s ``head_start``), takes its paper
+    method's colour and a broken line, one style per such method of that paper method in
+    sorted order: a hashed colour of its own came out as a near shade of another method's.
+    """
+    styles: dict[str, tuple[tuple[float, ...], object]] = {}
+    variants: dict[str, int] = {}
+    for method in sorted(set(methods), key=method_sort_key):
+        base, plus, _ = method.partition(" + ")
+        if plus and base in METHOD_ORDER:
+            turn = variants.get(base, 0)
+            variants[base] = turn + 1
+            styles[method] = (_color(base), _VARIANT_STYLES[turn % len(_VARIANT_STYLES)])
+        else:
+            styles[method] = (_color(method), "-")
+    return styles
+
+
 def plot_curves(
     curves: Sequence[Curve], title: str | None = None, note: str | None = None
 ) -> Figure:
@@ -140,14 +165,16 @@ def plot_curves(
         raise ValueError("plot_curves needs at least one curve")
     fig = Figure(figsize=(6 * len(games), 4.2), layout="tight")
     axes = fig.subplots(1, len(games), squeeze=False)
+    styles = line_styles(c.method for c in curves)
     for ax, game in zip(axes[0], games, strict=True):
         for curve in (c for c in curves if c.game == game):
-            color = _color(curve.method)
+            color, linestyle = styles[curve.method]
             # markers: a run with one testing score so far is a point, not an invisible line
             ax.plot(
                 curve.steps,
                 curve.mean,
                 color=color,
+                linestyle=linestyle,
                 marker="o",
                 markersize=3,
                 label=f"{curve.method} (n={curve.seeds})",
