@@ -85,7 +85,7 @@ demos:
   source: null              # null: the public pkl/h5 files (root, download, verify below);
                             # minari:<dataset id>: a local Minari dataset ($MINARI_DATASETS_PATH),
                             # e.g. one made by `python -m torchrl_saev.demos export --format minari`
-  root: null                # default: $TORCHRL_SAEV_DATA or ~/.cache/torchrl_saev/atari_human_demo
+  root: null                # default: $TORCHRL_SAEV_DATA or $XDG_CACHE_HOME (~/.cache)/torchrl_saev/atari_human_demo
   download: true
   verify: true              # check the files against the pinned manifest (digests)
                             # false to skip, for one's own recordings, which have no manifest

@@ -21,4 +21,4 @@ eval_interval: 1_000       # updates between held-out evaluations (and the final
 log_interval: 100          # updates between training log lines
 checkpoint_interval: 5_000 # updates between resumable checkpoints
 checkpoint: null           # path of a pre-training checkpoint to reuse instead of training
-cache_dir: null            # null: $TORCHRL_SAEV_CACHE/pretrain, else ~/.cache/torchrl_saev/pretrain
+cache_dir: null            # null: $TORCHRL_SAEV_CACHE/pretrain, else $XDG_CACHE_HOME (~/.cache)/torchrl_saev/pretrain

@@ -35,6 +35,7 @@ from torchrl_saev.data.unpickler import UnsafePickleError
 from torchrl_saev.envs.frames import DEMO_SIZE, resize_to_input
 from torchrl_saev.envs.games import resolve_game
 from torchrl_saev.return_space import ReturnSpace
+from torchrl_saev.settings.user_cache import user_cache_root
 
 #: The demonstration ids of the paper's Table 1.
 PAPER_EPISODES: dict[str, range] = {"MsPacman": range(1, 9), "Pong": range(1, 7)}
@@ -45,15 +46,13 @@ _COLUMN_KEYS = ("reward", "terminated", "done")
 
 
 def default_cache_dir() -> Path:
-    """``$TORCHRL_SAEV_DEMO_CACHE``, else ``$XDG_CACHE_HOME/torchrl_saev/memmap``
-    (``~/.cache/...``); never inside the data root, which may be a shared, read-only
-    copy or a user's recordings; the cache key covers the files read from it."""
+    """``$TORCHRL_SAEV_DEMO_CACHE``, else ``memmap`` under :func:`user_cache_root`; never
+    inside the data root, which may be a shared, read-only copy or a user's recordings; the
+    cache key covers the files read from it."""
     env = os.environ.get(CACHE_ENV)
     if env:
         return Path(env).expanduser()
-    return (
-        Path(os.environ.get("XDG_CACHE_HOME", "~/.cache")).expanduser() / "torchrl_saev" / "memmap"
-    )
+    return user_cache_root() / "memmap"
 
 
 class AtariHumanDemos:

@@ -19,6 +19,7 @@ from pathlib import Path
 
 from torchrl_saev.data.errors import DemoDataError
 from torchrl_saev.envs.games import gym_id, resolve_game
+from torchrl_saev.settings.user_cache import user_cache_root
 
 DEMO_DB = "demo.db"
 #: Environment variable naming the demonstrations root.
@@ -26,11 +27,11 @@ ROOT_ENV = "TORCHRL_SAEV_DATA"
 
 
 def default_root() -> Path:
-    """``$TORCHRL_SAEV_DATA``, else ``~/.cache/torchrl_saev/atari_human_demo``."""
+    """``$TORCHRL_SAEV_DATA``, else ``atari_human_demo`` under :func:`user_cache_root`."""
     env = os.environ.get(ROOT_ENV)
     if env:
         return Path(env).expanduser()
-    return Path.home() / ".cache" / "torchrl_saev" / "atari_human_demo"
+    return user_cache_root() / "atari_human_demo"
 
 
 def game_dirname(game: str) -> str:

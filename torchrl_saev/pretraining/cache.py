@@ -33,6 +33,7 @@ from torchrl_saev.pretraining.config import PretrainJob, key_digest
 from torchrl_saev.pretraining.loop import pretrain
 from torchrl_saev.pretraining.transfer import stored_return_space
 from torchrl_saev.return_space import ReturnSpace
+from torchrl_saev.settings.user_cache import user_cache_root
 
 log = logging.getLogger("torchrl_saev.pretrain")
 
@@ -41,9 +42,9 @@ CACHE_ENV = "TORCHRL_SAEV_CACHE"
 
 
 def default_cache_dir() -> Path:
-    """``$TORCHRL_SAEV_CACHE/pretrain``, else ``~/.cache/torchrl_saev/pretrain``."""
+    """``$TORCHRL_SAEV_CACHE/pretrain``, else ``pretrain`` under :func:`user_cache_root`."""
     env = os.environ.get(CACHE_ENV)
-    base = Path(env).expanduser() if env else Path.home() / ".cache" / "torchrl_saev"
+    base = Path(env).expanduser() if env else user_cache_root()
     return base / "pretrain"
 
 
