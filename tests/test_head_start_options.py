@@ -379,7 +379,7 @@ def test_an_adapted_kl_coefficient_continues_across_a_resume(tmp_path):
 
 
 def test_the_winning_method_is_sl_all_with_the_kl_candidate_and_turns_back_into_the_paper():
-    """``+method=sl_all_kl`` (issue 27's winner) is ``+method=sl_all +candidate=kl_decay_1m``
+    """``+method=sl_all_kl`` (issue 27's winner) is ``+method=sl_all +candidate=kl_decay_500k``
     to the last key; ``candidate=paper`` on top of it gives the paper's [SL] all back."""
 
     def composed(*overrides: str) -> dict:
@@ -388,9 +388,6 @@ def test_the_winning_method_is_sl_all_with_the_kl_candidate_and_turns_back_into_
         return OmegaConf.to_container(cfg, resolve=False)
 
     winner = composed("+method=sl_all_kl")
-    assert winner == composed("+method=sl_all", "+candidate=kl_decay_1m")
-    assert (winner["transfer"]["kl_coeff"], winner["transfer"]["kl_decay_steps"]) == (
-        1.0,
-        1_000_000,
-    )
+    assert winner == composed("+method=sl_all", "+candidate=kl_decay_500k")
+    assert (winner["transfer"]["kl_coeff"], winner["transfer"]["kl_decay_steps"]) == (1.0, 500_000)
     assert composed("+method=sl_all_kl", "candidate=paper") == composed("+method=sl_all")
