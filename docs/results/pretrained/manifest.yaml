@@ -113,3 +113,26 @@ MsPacman_sl_s0:
   step0_score: 792.1
   step0_games: 39
   step0_test: 25,000 agent steps, 1 env, seed 10000
+MsPacman_sl_s1:
+  file: MsPacman_sl_s1.pt
+  game: MsPacman
+  variant: '[SL]'
+  pretraining: sl
+  updates: 50000
+  cache_key: b0d4695db8014829
+  return_space:
+    gamma: 0.99
+    transformed: true
+    clip_rewards: false
+    reward_shift: 0.0
+  wall_time_s: 1824
+  accuracy: 0.9688
+  command: python -m torchrl_saev.pretrain game=MsPacman +method=sl_all seed=1 demos.root=/work/shared/atari_human_demo
+    demos.download=false run_dir=/work/runs_s39/MsPacman_sl_s1
+  commit: 9d3931b95e8ffc39dd03a183cf0ded1175726f11
+  machine: 2 cores, AMD EPYC
+  size_bytes: 16201407
+  sha256: 9903b7ba503079c8edf16a711aa6a5eaf3f5530beb125e568d84afd79a567ac2
+  step0_score: 836.7
+  step0_games: 36
+  step0_test: 25,000 agent steps, 1 env, seed 10000
