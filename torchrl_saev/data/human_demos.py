@@ -97,8 +97,8 @@ class AtariHumanDemos:
 
     Args:
         game: any name :func:`~torchrl_saev.envs.games.resolve_game` accepts.
-        root: folder holding ``<Game>NoFrameskip_v4/``; default ``$TORCHRL_SAEV_DATA``
-            or ``~/.cache/torchrl_saev/atari_human_demo``.
+        root: folder holding ``<Game>NoFrameskip_v4/``; default
+            :func:`~torchrl_saev.data.layout.default_root`.
         download: fetch missing files from ``base_url`` first.
         episodes: demo ids to load (``PAPER_EPISODES[game]`` for the paper's); all if None.
         strict: raise instead of skipping an incomplete episode.
