@@ -5,3 +5,5 @@
 transfer:
   kl_coeff: 1.0
   kl_target: 0.02
+# Measured from [SL+V+AE] (docs/head_start.md): SIL, which the penalty does not reach, keeps the
+# KL at 0.1-0.3, so the coefficient sits at its ceiling (1e8) and A3C's updates only distil.
