@@ -20,6 +20,9 @@
 - ``ours``: ``torchrl_saev.train.run`` on ``+exp=pong algo=a3ctb pretrain=none`` (16
   actors, t_max 20), testing out of the way as in ``throughput.py``; the rate over the
   ``--steps`` agent steps after the first ``--warmup`` ones, from the training log.
+  ``--precision bf16`` runs our learner with ``precision=bf16`` (what a user whose CPU has
+  bf16 units can pick; SB3 has no such option and stays fp32): no longer equal arithmetic,
+  so its pairs are reported apart from the equal-work ones.
 - ``ideal_steps_per_s``: 2 / (t_env + t_actor + t_learner), the rate if the per-agent-step
   costs, each measured alone on one thread in the same sitting, were spread over the two
   cores with nothing lost: one agent step of the actors' 16 Pong envs stepped as one batch
@@ -35,8 +38,8 @@ interleaved pair's ours / sb3.
 
 Needs the ``bench`` extra: ``pip install -e '.[bench]'``.
 
-Usage: ``python benchmarks/peers.py [--sb3-network paper|nature] [--steps 38400]
-[--warmup 4000] [--repeats 3]``
+Usage: ``python benchmarks/peers.py [--sb3-network paper|nature] [--precision fp32|bf16]
+[--steps 38400] [--warmup 4000] [--repeats 3]``
 """
 
 from __future__ import annotations
@@ -149,14 +152,16 @@ def sb3_steps_per_s(steps: int, warmup: int, network: str) -> dict:
     }
 
 
-def ours_steps_per_s(steps: int, warmup: int) -> dict:
+def ours_steps_per_s(steps: int, warmup: int, precision: str = "fp32") -> dict:
     """Our full loop: agent steps/s over the ``steps`` after the first ``warmup``."""
     import throughput  # benchmarks/ is on sys.path: it is this script's directory
     import torch
 
     assert BATCH == NUM_ACTORS * throughput.T_MAX, "BATCH is the loop's batch"
     # log_interval=1 logs every batch, so the warm-up ends on a batch boundary
-    windows, wall = throughput.full_loop_windows(warmup + steps, 1, "tf", log_interval=1)
+    windows, wall = throughput.full_loop_windows(
+        warmup + steps, 1, "tf", log_interval=1, overrides=[f"precision={precision}"]
+    )
     timed, seconds, previous = 0, 0.0, 0
     for step, rate in windows:
         if previous >= warmup:
@@ -169,6 +174,7 @@ def ours_steps_per_s(steps: int, warmup: int) -> dict:
         "timed_s": seconds,
         "warmup_steps": warmup,
         "wall_s": wall,
+        "precision": precision,
         # the learner's (this process's); the collector worker runs TorchRL's
         # num_sub_threads=1 (training/collector.py), the testing process 1
         "torch_threads": torch.get_num_threads(),
@@ -246,7 +252,7 @@ def child(args: argparse.Namespace) -> None:
     if args.role == "sb3":
         result = sb3_steps_per_s(args.steps, args.warmup, args.sb3_network)
     elif args.role == "ours":
-        result = ours_steps_per_s(args.steps, args.warmup)
+        result = ours_steps_per_s(args.steps, args.warmup, args.precision)
     else:
         result = per_step_costs(args.env_steps, args.updates, args.cost_threads)
     Path(args.out).write_text(json.dumps(result))
@@ -267,6 +273,7 @@ def spawn(role: str, args: argparse.Namespace) -> dict:
             f"--updates={args.updates}",
             f"--cost-threads={args.cost_threads}",
             f"--sb3-network={args.sb3_network}",
+            f"--precision={args.precision}",
         ]
         start = time.perf_counter()
         # stdout to our stderr: this process's stdout carries only the one JSON object
@@ -297,6 +304,12 @@ def main() -> None:
         default="paper",
         help="SB3's network: the paper's (equal work) or SB3's Nature CNN",
     )
+    parser.add_argument(
+        "--precision",
+        choices=("fp32", "bf16"),
+        default="fp32",
+        help="our learner's precision (SB3 runs fp32); bf16 is not equal arithmetic",
+    )
     parser.add_argument("--role", choices=ROLES, help=argparse.SUPPRESS)
     parser.add_argument("--out", help=argparse.SUPPRESS)
     args = parser.parse_args()
@@ -324,6 +337,7 @@ def main() -> None:
         "ours_vs_ideal": ours / costs["ideal_steps_per_s"],
         "sb3_vs_ideal": sb3 / costs["ideal_steps_per_s"],
         "sb3_network": args.sb3_network,
+        "ours_precision": args.precision,
         "pair_ratios": [
             o["steps_per_s"] / b["steps_per_s"] for b, o in zip(sb3_runs, our_runs, strict=True)
         ],

@@ -183,7 +183,7 @@ def test_train_only_steps_the_value_head_alone_and_clips_its_gradients():
     head_grads = [np.full(tuple(p.shape), 2.0) for p in head.parameters()]
     head_norm = np.sqrt(sum((g**2).sum() for g in head_grads))
     assert norm == pytest.approx(head_norm)  # the frozen body's gradients are not counted
-    clipped = [g * 0.5 / (head_norm + 1e-6) for g in head_grads]
+    clipped = [g * 0.5 / max(head_norm, 0.5) for g in head_grads]  # tf.clip_by_global_norm
     for p, old, g in zip(head.parameters(), head_before, clipped, strict=True):
         ms = 0.99 * 1.0 + 0.01 * g**2
         expected = old.numpy() - 0.1 * g / np.sqrt(ms + 1e-4)

@@ -59,9 +59,26 @@ def optimizer_kind(optimizer: torch.optim.Optimizer) -> str:
     return type(optimizer).__qualname__
 
 
+def clip_by_global_norm_(grads: Sequence[torch.Tensor], clip_norm: float | None) -> torch.Tensor:
+    """Scales ``grads`` in place as the authors' ``tf.clip_by_global_norm`` does,
+    ``g * c / max(n, c)`` with ``n`` their global norm, and returns ``n`` (``clip_norm``
+    ``None``: only the norm). torch's ``clip_grad_norm_`` divides by ``n + 1e-6`` instead.
+    """
+    norm = torch.linalg.vector_norm(torch.stack(torch._foreach_norm(list(grads))))
+    if clip_norm is not None:
+        torch._foreach_mul_(list(grads), clip_norm / torch.clamp(norm, min=clip_norm))
+    return norm
+
+
 class CompiledStep(CompiledFunction):
     """``optimizer.step`` compiled by ``torch.compile``, falling back to eager when the
-    compiler is unavailable (e.g. no C++ compiler on the machine)."""
+    compiler is unavailable (e.g. no C++ compiler on the machine).
+
+    The clipping stays outside it: measured here on the 88x88 network (1 thread, the
+    fastest of 80 interleaved steps, issue 29), the clipping and the step compiled as
+    one graph took 2.5 ms with warm caches and 4.0 ms with cold ones, against 1.5 and
+    2.7 ms for the eager foreach clipping before this compiled step.
+    """
 
     def __init__(self, optimizer: torch.optim.Optimizer):
         super().__init__(optimizer.step, "the optimizer step")

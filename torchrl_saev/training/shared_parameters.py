@@ -23,6 +23,7 @@ import torch
 from torchrl_saev.training.config import OptimConfig
 from torchrl_saev.training.optim import (
     CompiledStep,
+    clip_by_global_norm_,
     compiles_step,
     make_optimizer,
     optimizer_kind,
@@ -104,11 +105,8 @@ class SharedParameters:
             for param, grad in zip(self.params, grads, strict=True):
                 trained = self._trained is None or id(param) in self._trained
                 param.grad = grad if trained else None
-            live = [p for p in self.params if p.grad is not None]
-            if self.max_grad_norm is not None:
-                norm = torch.nn.utils.clip_grad_norm_(live, self.max_grad_norm)
-            else:
-                norm = torch.linalg.vector_norm(torch.stack([p.grad.norm() for p in live]))
+            live = [p.grad for p in self.params if p.grad is not None]
+            norm = clip_by_global_norm_(live, self.max_grad_norm) if live else torch.zeros(())
             before = [p.detach().clone() for p in self.params] if self.observers else None
             self._step()
             if before is not None:
