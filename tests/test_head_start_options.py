@@ -391,3 +391,17 @@ def test_the_winning_method_is_sl_all_with_the_kl_candidate_and_turns_back_into_
     assert winner == composed("+method=sl_all", "+candidate=kl_decay_500k")
     assert (winner["transfer"]["kl_coeff"], winner["transfer"]["kl_decay_steps"]) == (1.0, 500_000)
     assert composed("+method=sl_all_kl", "candidate=paper") == composed("+method=sl_all")
+
+
+def test_the_combined_candidate_is_its_two_candidates_together():
+    def transfer(*candidates: str) -> dict:
+        overrides = ["+exp=mspacman", "+method=sl_all", *(f"+candidate={c}" for c in candidates)]
+        with initialize_config_dir(config_dir=CONF_DIR, version_base=None):
+            cfg = compose("config", overrides=overrides)
+        return OmegaConf.to_container(cfg.transfer, resolve=False)
+
+    paper, both = transfer(), transfer("kl_500k_ms_floor_1m")
+    kl, floor = transfer("kl_decay_500k"), transfer("ms_floor_1m")
+    assert both == {**kl, "square_avg_floor_steps": floor["square_avg_floor_steps"]}
+    assert (both["kl_coeff"], both["kl_decay_steps"]) == (1.0, 500_000)
+    assert both["square_avg_floor_steps"] == 1_000_000 != paper["square_avg_floor_steps"]

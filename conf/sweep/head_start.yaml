@@ -12,7 +12,7 @@ hydra:
     subdir: ${game}_${hydra:runtime.choices.method}_${hydra:runtime.choices.candidate}_s${seed}
   sweeper:
     params:
-      +candidate: paper,kl_decay_1m,kl_decay_500k,kl_constant,kl_adaptive,ms_floor_300k,ms_floor_1m,demo_decay_1m
+      +candidate: paper,kl_decay_1m,kl_decay_500k,kl_constant,kl_adaptive,ms_floor_300k,ms_floor_1m,demo_decay_1m,kl_500k_ms_floor_1m
 
 # the study's protocol (evidence.yaml), to 300k
 total_steps: 300_000
