@@ -1,4 +1,5 @@
-"""Shared fixtures: the read-only human demonstrations and a per-session memmap cache."""
+"""Shared fixtures: the read-only human demonstrations, a per-session memmap cache, and
+whether ``torch.compile`` works here."""
 
 from __future__ import annotations
 
@@ -41,3 +42,14 @@ def mspacman_demos(demo_root, demo_cache):
     return AtariHumanDemos(
         "MsPacman", root=demo_root, episodes=PAPER_EPISODES["MsPacman"], cache_dir=demo_cache
     )
+
+
+@pytest.fixture(scope="session")
+def compile_available() -> None:
+    """Skips the test where ``torch.compile`` cannot run (no C++ compiler and the like)."""
+    import torch
+
+    try:
+        torch.compile(lambda x: x + 1)(torch.zeros(1))
+    except Exception as err:  # torch.compile raises many types
+        pytest.skip(f"torch.compile is unavailable here: {err}")

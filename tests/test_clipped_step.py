@@ -80,14 +80,6 @@ def test_shared_parameters_step_with_tensorflows_clipped_rmsprop():
         np.testing.assert_allclose(net.optimizer.state[p]["square_avg"].numpy(), m, rtol=1e-6)
 
 
-@pytest.fixture(scope="module")
-def compile_available():
-    try:
-        torch.compile(lambda x: x + 1)(torch.zeros(1))
-    except Exception as err:  # no C++ compiler and the like
-        pytest.skip(f"torch.compile is unavailable here: {err}")
-
-
 def test_the_compiled_step_matches_eager(compile_available):
     steps = [random_grads(scale, seed) for seed, scale in enumerate([1.0, 1e-3, 0.3, 2.0, 1e-2])]
     eager, compiled = shared(compile_step=False), shared(compile_step=True)

@@ -116,14 +116,6 @@ def test_tensor_lr_annealed_in_place(momentum):
     assert_matches(params, tf_rmsprop_reference(grads, lrs, 0.99, 1e-5, momentum))
 
 
-@pytest.fixture(scope="module")
-def compile_available():
-    try:
-        torch.compile(lambda x: x + 1)(torch.zeros(1))
-    except Exception as err:  # no C++ compiler and the like
-        pytest.skip(f"torch.compile is unavailable here: {err}")
-
-
 @pytest.mark.parametrize("momentum", [0.0, 0.9])
 def test_compiled_step_matches_eager(compile_available, momentum):
     grads = random_grads(5, 1e-3, seed=2)
