@@ -74,10 +74,12 @@ class CompiledStep(CompiledFunction):
     """``optimizer.step`` compiled by ``torch.compile``, falling back to eager when the
     compiler is unavailable (e.g. no C++ compiler on the machine).
 
-    The clipping stays outside it: measured here on the 88x88 network (1 thread, the
-    fastest of 80 interleaved steps, issue 29), the clipping and the step compiled as
-    one graph took 2.5 ms with warm caches and 4.0 ms with cold ones, against 1.5 and
-    2.7 ms for the eager foreach clipping before this compiled step.
+    The clipping stays outside it. Measured here on the 88x88 network (1 thread, quiet,
+    the fastest of 8 interleaved blocks, warm / cold caches; issue 29): the eager
+    :func:`clip_by_global_norm_` then this step 2.14 / 2.46 ms, torch's ``clip_grad_norm_``
+    then this step 2.25 / 2.57 ms, both compiled as one graph 1.96 / 2.04 ms. The fused
+    graph would save 1-1.5% of a 30 ms learner update, less than the full loop's
+    run-to-run spread, for a second compiled path to keep equal to this one.
     """
 
     def __init__(self, optimizer: torch.optim.Optimizer):
