@@ -75,11 +75,11 @@ class CompiledStep(CompiledFunction):
     compiler is unavailable (e.g. no C++ compiler on the machine).
 
     The clipping stays outside it. Measured here on the 88x88 network (1 thread, quiet,
-    the fastest of 8 interleaved blocks, warm / cold caches; issue 29): the eager
-    :func:`clip_by_global_norm_` then this step 2.14 / 2.46 ms, torch's ``clip_grad_norm_``
-    then this step 2.25 / 2.57 ms, both compiled as one graph 1.96 / 2.04 ms. The fused
-    graph would save 1-1.5% of a 30 ms learner update, less than the full loop's
-    run-to-run spread, for a second compiled path to keep equal to this one.
+    warm / cold caches; ``benchmarks/learner_parts.py``, issue 29): the eager
+    :func:`clip_by_global_norm_` then this step 2.41 / 2.94 ms, torch's ``clip_grad_norm_``
+    then this step 2.53 / 3.01 ms, both compiled as one graph 2.20 / 2.39 ms. The fused
+    graph would save 1-2% of a 29 ms learner update, less than the full loop's run-to-run
+    spread, for a second compiled path to keep equal to this one.
     """
 
     def __init__(self, optimizer: torch.optim.Optimizer):
