@@ -32,7 +32,6 @@ import throughput  # benchmarks/ is on sys.path: it is this script's directory
 import torch
 
 from torchrl_saev.compiled import CompiledFunction
-from torchrl_saev.functional import paper_value_transform
 from torchrl_saev.models import make_a3c_modules
 from torchrl_saev.objectives import TBA3CLoss
 from torchrl_saev.objectives.common import total_loss
@@ -68,15 +67,9 @@ def timed(
     return {n: {"min_ms": min(t), "median_ms": statistics.median(t)} for n, t in times.items()}
 
 
-def tba3c_loss(modules) -> TBA3CLoss:
-    loss = TBA3CLoss(modules.actor, modules.critic)
-    loss.make_value_estimator(value_transform=paper_value_transform(), compile=True)
-    return loss
-
-
 def parts(blocks: int) -> dict:
     modules = make_a3c_modules(throughput.NUM_ACTIONS)
-    network, loss = modules.network, tba3c_loss(modules)
+    network, loss = modules.network, throughput.trainer_loss(modules)
     shared = SharedParameters.from_config(network.parameters(), throughput._optim_cfg("tf"))
     learner = A3CLearner(loss, shared)
     params = shared.params
@@ -168,12 +161,12 @@ def step(blocks: int) -> dict:
 def threads(blocks: int, updates: int = 20) -> dict:
     modules = make_a3c_modules(throughput.NUM_ACTIONS)
     shared = SharedParameters.from_config(modules.network.parameters(), throughput._optim_cfg("tf"))
-    one = A3CLearner(tba3c_loss(modules), shared)
+    one = A3CLearner(throughput.trainer_loss(modules), shared)
     copies = []
     for _ in range(2):
         local = make_a3c_modules(throughput.NUM_ACTIONS)
         local.network.load_state_dict(modules.network.state_dict())
-        copies.append((tba3c_loss(local), [p for p in local.network.parameters()]))
+        copies.append((throughput.trainer_loss(local), [p for p in local.network.parameters()]))
     segment = throughput.fake_segment()
 
     def local_updates(loss: TBA3CLoss, params: list[torch.nn.Parameter], n: int) -> None:

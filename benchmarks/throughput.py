@@ -91,17 +91,22 @@ def fake_segment() -> TensorDict:
     )
 
 
+def trainer_loss(modules) -> TBA3CLoss:
+    """The A3CTB loss on ``modules`` as the trainer builds it, its targets compiled
+    (``loss.compile_targets: true``); eager, they took 12% of an update here
+    (benchmarks/profile_loop.py --learner)."""
+    loss = TBA3CLoss(modules.actor, modules.critic)
+    loss.make_value_estimator(value_transform=paper_value_transform(), compile=True)
+    return loss
+
+
 def learner_samples_per_s(updates: int, kind: str, precision: str = "fp32") -> float:
     # each compiled step guards on its optimizer object, and the compiled versions of
     # torch's shared step wrapper are capped: forget the previous measurements' ones
     torch._dynamo.reset()
     modules = make_a3c_modules(NUM_ACTIONS)
-    loss = TBA3CLoss(modules.actor, modules.critic)
-    # the targets compiled, as the trainer makes them (loss.compile_targets: true); eager,
-    # they took 12% of an update here (benchmarks/profile_loop.py --learner)
-    loss.make_value_estimator(value_transform=paper_value_transform(), compile=True)
     learner = A3CLearner(
-        loss,
+        trainer_loss(modules),
         SharedParameters.from_config(modules.network.parameters(), _optim_cfg(kind)),
         precision=precision,
     )

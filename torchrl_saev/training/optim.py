@@ -64,9 +64,10 @@ def clip_by_global_norm_(grads: Sequence[torch.Tensor], clip_norm: float | None)
     ``g * c / max(n, c)`` with ``n`` their global norm, and returns ``n`` (``clip_norm``
     ``None``: only the norm). torch's ``clip_grad_norm_`` divides by ``n + 1e-6`` instead.
     """
-    norm = torch.linalg.vector_norm(torch.stack(torch._foreach_norm(list(grads))))
+    grads = list(grads)
+    norm = torch.linalg.vector_norm(torch.stack(torch._foreach_norm(grads)))
     if clip_norm is not None:
-        torch._foreach_mul_(list(grads), clip_norm / torch.clamp(norm, min=clip_norm))
+        torch._foreach_mul_(grads, clip_norm / torch.clamp(norm, min=clip_norm))
     return norm
 
 
