@@ -12,14 +12,15 @@ be above), and a test is matched by its step as the tables print it (``100k`` fo
 
 prints one row per run: the tests at which it is not above every baseline (and by how
 much it is below the highest), its lowest test and its last one as fractions of step 0,
-and whether the goal is met.
+and whether the goal is met. ``--seed-means`` checks instead each method's mean over its
+seeds (the runs of one game and method) against each baseline method's mean over its seeds.
 """
 
 from __future__ import annotations
 
 import argparse
 import sys
-from collections.abc import Sequence
+from collections.abc import Mapping, Sequence
 from dataclasses import dataclass
 from pathlib import Path
 
@@ -60,39 +61,45 @@ class GoalCheck:
         return not self.shortfalls and kept and self.last > self.step0
 
 
-def scores_by_test(run: PublishedRun) -> dict[str, float]:
-    """The run's testing scores keyed by their printed step, in step order."""
-    return {format_steps(step): score for step, score in sorted(run.scores.items())}
+#: a run's testing curve as the goal reads it: test step -> score
+Curve = dict[int, float]
+
+
+def by_test(curve: Curve) -> dict[str, float]:
+    """``curve`` keyed by its steps as the tables print them, in step order."""
+    return {format_steps(step): score for step, score in sorted(curve.items())}
 
 
 def check_goal(
-    run: PublishedRun,
-    baselines: Sequence[PublishedRun],
+    name: str,
+    curve: Curve,
+    baselines: Mapping[str, Curve],
     first: int = 100_000,
     floor: float = 0.8,
 ) -> GoalCheck:
-    """The goal on ``run`` against ``baselines`` from the test at ``first`` steps on."""
-    scores = scores_by_test(run)
-    steps = {format_steps(step): step for step in run.scores}
+    """The goal on the run ``name``'s ``curve`` against each of ``baselines`` (name ->
+    curve), from the test at ``first`` steps on."""
+    scores = by_test(curve)
+    steps = {format_steps(step): step for step in curve}
     if "0" not in scores:
-        raise ReportError(f"{run.path}: no step-0 test in its scores.csv; the goal needs one")
+        raise ReportError(f"{name}: no step-0 test in its scores.csv; the goal needs one")
     tests = tuple(t for t in scores if steps[t] >= first)
     if not tests:
-        raise ReportError(f"{run.path}: no test at or after {format_steps(first)} steps")
-    against = {b.path.name: scores_by_test(b) for b in baselines}
+        raise ReportError(f"{name}: no test at or after {format_steps(first)} steps")
+    against = {b: by_test(c) for b, c in baselines.items()}
     shortfalls = []
     for test in tests:
-        missing = [name for name, s in against.items() if test not in s]
+        missing = [b for b, s in against.items() if test not in s]
         if missing:
             raise ReportError(
-                f"{run.path.name}: baseline {', '.join(missing)} has no test at {test} "
+                f"{name}: baseline {', '.join(missing)} has no test at {test} "
                 f"(the run's tests: {', '.join(tests)})"
             )
-        name, best = max(((n, s[test]) for n, s in against.items()), key=lambda x: x[1])
+        baseline, best = max(((b, s[test]) for b, s in against.items()), key=lambda x: x[1])
         if scores[test] <= best:
-            shortfalls.append(Shortfall(test, scores[test], name, best))
+            shortfalls.append(Shortfall(test, scores[test], baseline, best))
     return GoalCheck(
-        run=run.path.name,
+        run=name,
         step0=scores["0"],
         tests=tests,
         shortfalls=tuple(shortfalls),
@@ -100,6 +107,37 @@ def check_goal(
         last=scores[tests[-1]],
         floor=floor,
     )
+
+
+def curves(runs: Sequence[PublishedRun]) -> dict[str, Curve]:
+    """Each run's curve under its folder's name."""
+    return {run.path.name: dict(run.scores) for run in runs}
+
+
+def first_steps(runs: Sequence[PublishedRun]) -> dict[str, int]:
+    """Each printed test step (``100k``) of ``runs``: the earliest step it stands for."""
+    steps: dict[str, int] = {}
+    for run in runs:
+        for step in run.scores:
+            label = format_steps(step)
+            steps[label] = min(step, steps.get(label, step))
+    return steps
+
+
+def seed_means(runs: Sequence[PublishedRun]) -> dict[str, Curve]:
+    """One curve per game and method: the mean over its runs (its seeds) at each test that
+    every one of them has, under ``"<method>, <game>, mean of <n> seeds"``."""
+    groups: dict[tuple[str, str], list[PublishedRun]] = {}
+    for run in runs:
+        groups.setdefault((run.game, run.method), []).append(run)
+    means = {}
+    for (game, method), group in groups.items():
+        tests = [by_test(r.scores) for r in group]
+        steps = first_steps(group)
+        common = [t for t in tests[0] if all(t in other for other in tests)]
+        name = f"{method}, {game}, mean of {len(group)} seed{'s' if len(group) > 1 else ''}"
+        means[name] = {steps[t]: sum(s[t] for s in tests) / len(tests) for t in common}
+    return means
 
 
 def goal_table(checks: Sequence[GoalCheck]) -> list[str]:
@@ -142,12 +180,19 @@ def main(argv: Sequence[str] | None = None) -> int:
     parser.add_argument("--baselines", nargs="+", type=Path, required=True)
     parser.add_argument("--first", type=int, default=100_000, help="first test that counts")
     parser.add_argument("--floor", type=float, default=0.8, help="lowest test / step 0 allowed")
+    parser.add_argument(
+        "--seed-means",
+        action="store_true",
+        help="check each method's mean over its seeds against each baseline's mean",
+    )
     parser.add_argument("-v", "--verbose", action="store_true", help="tracebacks on errors")
     args = parser.parse_args(argv)
 
     def work() -> int:
-        baselines = [PublishedRun(p) for p in args.baselines]
-        checks = [check_goal(PublishedRun(p), baselines, args.first, args.floor) for p in args.runs]
+        read = seed_means if args.seed_means else curves
+        baselines = read([PublishedRun(p) for p in args.baselines])
+        runs = read([PublishedRun(p) for p in args.runs])
+        checks = [check_goal(n, c, baselines, args.first, args.floor) for n, c in runs.items()]
         print("\n".join(goal_table(checks)))
         return 0
 
