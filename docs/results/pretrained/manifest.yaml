@@ -136,3 +136,26 @@ MsPacman_sl_s1:
   step0_score: 836.7
   step0_games: 36
   step0_test: 25,000 agent steps, 1 env, seed 10000
+MsPacman_sl_s2:
+  file: MsPacman_sl_s2.pt
+  game: MsPacman
+  variant: '[SL]'
+  pretraining: sl
+  updates: 50000
+  cache_key: 6cc07fd717a7b8e9
+  return_space:
+    gamma: 0.99
+    transformed: true
+    clip_rewards: false
+    reward_shift: 0.0
+  wall_time_s: 1310
+  accuracy: 0.9875
+  command: python -m torchrl_saev.pretrain game=MsPacman +method=sl_all seed=2 demos.root=/work/shared/atari_human_demo
+    demos.download=false run_dir=/work/runs_s42/MsPacman_sl_s2
+  commit: 10f42241ba9a2119e9b636be0bff3bc3ee08343e
+  machine: 2 cores, AMD EPYC
+  size_bytes: 16201407
+  sha256: bb913654d53d83f9b6fe92d90f8ae9902a6e02529ac824e34f95c4b6247eb046
+  step0_score: 818.0
+  step0_games: 41
+  step0_test: 25,000 agent steps, 1 env, seed 10000
