@@ -164,9 +164,9 @@ def threads(blocks: int, updates: int = 20) -> dict:
     one = A3CLearner(throughput.trainer_loss(modules), shared)
     copies = []
     for _ in range(2):
+        # synchronised from the global network before each segment (local_updates)
         local = make_a3c_modules(throughput.NUM_ACTIONS)
-        local.network.load_state_dict(modules.network.state_dict())
-        copies.append((throughput.trainer_loss(local), [p for p in local.network.parameters()]))
+        copies.append((throughput.trainer_loss(local), list(local.network.parameters())))
     segment = throughput.fake_segment()
 
     def local_updates(loss: TBA3CLoss, params: list[torch.nn.Parameter], n: int) -> None:

@@ -80,10 +80,9 @@ def check_goal(
     """The goal on the run ``name``'s ``curve`` against each of ``baselines`` (name ->
     curve), from the test at ``first`` steps on."""
     scores = by_test(curve)
-    steps = {format_steps(step): step for step in curve}
     if "0" not in scores:
         raise ReportError(f"{name}: no step-0 test in its scores.csv; the goal needs one")
-    tests = tuple(t for t in scores if steps[t] >= first)
+    tests = tuple(dict.fromkeys(format_steps(s) for s in sorted(curve) if s >= first))
     if not tests:
         raise ReportError(f"{name}: no test at or after {format_steps(first)} steps")
     against = {b: by_test(c) for b, c in baselines.items()}
