@@ -5,12 +5,13 @@ from __future__ import annotations
 
 import errno
 import os
+import signal
 import subprocess
 import sys
 
 import pytest
 
-from torchrl_saev.cli.errors import USER_ERRORS, report_error
+from torchrl_saev.cli.errors import USER_ERRORS, report_error, sigterm_as_exit
 from torchrl_saev.data.download import DownloadError
 from torchrl_saev.settings.checks import SettingsError
 
@@ -138,3 +139,31 @@ def test_messages_are_one_line_with_what_to_do(capsys):
         "train: error: b=2: bad",
     ]
     assert DownloadError in USER_ERRORS
+
+
+@pytest.fixture
+def default_sigterm():
+    """SIGTERM's default action, as in a command started from a shell (a test runner's
+    worker may have its own handler)."""
+    previous = signal.signal(signal.SIGTERM, signal.SIG_DFL)
+    yield
+    signal.signal(signal.SIGTERM, previous)
+
+
+def test_sigterm_inside_train_exits_with_143_and_the_handler_is_restored(default_sigterm):
+    with pytest.raises(SystemExit) as stopped, sigterm_as_exit():
+        signal.raise_signal(signal.SIGTERM)
+    assert stopped.value.code == 143
+    assert signal.getsignal(signal.SIGTERM) is signal.SIG_DFL
+
+
+def test_sigterm_keeps_a_handler_already_installed(default_sigterm):
+    """submitit's, in a SLURM job: it lets a requeue finish."""
+    seen = []
+    previous = signal.signal(signal.SIGTERM, lambda signum, frame: seen.append(signum))
+    try:
+        with sigterm_as_exit():
+            signal.raise_signal(signal.SIGTERM)
+        assert seen == [signal.SIGTERM]
+    finally:
+        signal.signal(signal.SIGTERM, previous)

@@ -10,6 +10,7 @@ import signal
 import subprocess
 import sys
 import time
+from pathlib import Path
 
 import pytest
 from test_resume import scalar_steps
@@ -151,3 +152,53 @@ def test_a_killed_smoke_run_continues_with_the_same_command_then_resumes_further
     videos = list((run_dir / "videos").iterdir())
     assert sorted(int(v.name.split("_")[1]) for v in videos) == steps
     assert all(v.name.endswith(".mp4") and ".part" not in v.name for v in videos)
+
+
+def live_members(group: int) -> list[int]:
+    """The processes of process group ``group`` that are not zombies (Linux's /proc)."""
+    members = []
+    for stat in Path("/proc").glob("[0-9]*/stat"):
+        try:
+            fields = stat.read_text().rsplit(")", 1)[1].split()
+        except OSError:  # it ended while we looked
+            continue
+        if fields[0] != "Z" and int(fields[2]) == group:
+            members.append(int(stat.parent.name))
+    return members
+
+
+@pytest.mark.slow
+@pytest.mark.skipif(not Path("/proc/self/stat").is_file(), reason="reads /proc")
+def test_sigterm_ends_the_run_with_its_actors_and_the_same_command_continues_it(tmp_path):
+    """A scheduler's stop signals the command alone: it exits with 143 having shut its
+    collector's workers and testing process down (Python's default would leave them
+    running), and ``resume=auto`` continues from the last checkpoint."""
+    run_dir = tmp_path / "run"
+    command = [
+        "+exp=smoke",
+        f"run_dir={run_dir}",
+        "resume=auto",
+        "total_steps=1200",
+        "eval.interval=400",
+        "eval.steps=100",
+        "logger.log_interval=100",
+        "optim.anneal_steps=4000",
+    ]
+    checkpoint = run_dir / "checkpoints" / "last.pt"
+    proc = start(run_dir, *command)
+    deadline = time.time() + 300
+    while not checkpoint.exists():
+        assert proc.poll() is None, "the run ended before its first checkpoint"
+        assert time.time() < deadline, "no checkpoint came"
+        time.sleep(0.05)
+    assert live_members(proc.pid), "the run's process group is empty before the signal"
+    proc.send_signal(signal.SIGTERM)
+    try:
+        assert proc.wait(timeout=120) == 143
+        assert live_members(proc.pid) == []
+    finally:
+        if live_members(proc.pid):
+            os.killpg(proc.pid, signal.SIGKILL)
+    assert load_checkpoint(checkpoint)["step"] < 1200
+    train(*command, cwd=tmp_path)
+    assert [int(r["step"]) for r in scores(run_dir)] == [400, 800, 1200]

@@ -23,7 +23,7 @@ from omegaconf import DictConfig, OmegaConf, open_dict
 from torchrl_saev.artefacts.checkpoint import load_checkpoint
 from torchrl_saev.artefacts.provenance import record_network, record_start
 from torchrl_saev.artefacts.run_dir import RunDir
-from torchrl_saev.cli.errors import reported_errors, take_verbose_flag
+from torchrl_saev.cli.errors import reported_errors, sigterm_as_exit, take_verbose_flag
 from torchrl_saev.cli.launchers import launcher_problem
 from torchrl_saev.envs import resolve_game
 from torchrl_saev.pretrain import pretrain_job
@@ -289,7 +289,7 @@ def resolve_auto_resume(cfg: DictConfig) -> DictConfig:
 
 @hydra.main(config_path=CONFIG_PATH, config_name="config", version_base=None)
 def main(cfg: DictConfig) -> None:
-    with reported_errors("train"):
+    with reported_errors("train"), sigterm_as_exit():
         _train(cfg)
 
 

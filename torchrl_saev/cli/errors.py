@@ -9,6 +9,8 @@ code 2; a full disk ends a run that had started, with code 1. Hydra's traceback 
 "Set the environment variable HYDRA_FULL_ERROR=1" hint are not shown, since the message
 already names the file, key or value. ``HYDRA_FULL_ERROR=1`` or ``-v`` shows the
 traceback. Any other exception is a bug or an unforeseen failure and keeps its traceback.
+``train`` also ends on SIGTERM (a scheduler's stop) through ``SystemExit`` with code 143
+(:func:`sigterm_as_exit`), so that it shuts its actors and its testing process down.
 """
 
 from __future__ import annotations
@@ -16,7 +18,9 @@ from __future__ import annotations
 import contextlib
 import errno
 import os
+import signal
 import sys
+import threading
 from collections.abc import Callable, Iterator
 
 from torchrl_saev.artefacts.checkpoint import CheckpointError
@@ -55,6 +59,7 @@ USER_ERRORS: dict[type[Exception], str] = {
 }
 EXIT_USER_ERROR = 2
 EXIT_FAILED_RUN = 1
+EXIT_TERMINATED = 128 + signal.SIGTERM
 VERBOSE_FLAGS = ("-v", "--verbose")
 
 
@@ -130,3 +135,26 @@ def run_command(command: str, work: Callable[[], int], *, verbose: bool = False)
         if code is None:
             raise
         return code
+
+
+def _exit_terminated(signum: int, frame: object) -> None:
+    raise SystemExit(EXIT_TERMINATED)
+
+
+@contextlib.contextmanager
+def sigterm_as_exit() -> Iterator[None]:
+    """SIGTERM raises ``SystemExit(143)`` inside: Python's default ends the process at once
+    and leaves its spawned collector workers and testing process running on until they
+    notice (seconds of two busy cores, measured), where the exit runs the ``finally``
+    blocks that shut them down. The run resumes from its last checkpoint, as after a kill.
+    A handler already installed stays (submitit's, in a SLURM job, lets its requeue
+    finish), and only the main thread can take signals: there this does nothing."""
+    in_main = threading.current_thread() is threading.main_thread()
+    if not in_main or signal.getsignal(signal.SIGTERM) is not signal.SIG_DFL:
+        yield
+        return
+    previous = signal.signal(signal.SIGTERM, _exit_terminated)
+    try:
+        yield
+    finally:
+        signal.signal(signal.SIGTERM, previous)
