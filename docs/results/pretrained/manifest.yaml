@@ -159,3 +159,26 @@ MsPacman_sl_s2:
   step0_score: 818.0
   step0_games: 41
   step0_test: 25,000 agent steps, 1 env, seed 10000
+MsPacman_sl_v_code_s0:
+  file: MsPacman_sl_v_code_s0.pt
+  game: MsPacman
+  variant: '[SL+V], the authors'' code'
+  pretraining: sl_v_code
+  updates: 50000
+  cache_key: 6251ff732f8ff501
+  return_space:
+    gamma: 0.99
+    transformed: true
+    clip_rewards: false
+    reward_shift: 1.89
+  wall_time_s: 2792
+  accuracy: 0.9594
+  command: python -m torchrl_saev.pretrain game=MsPacman +method=sl_v_code_all seed=0
+    demos.root=/work/shared/atari_human_demo demos.download=false hydra.run.dir=/work/runs_s43/pre_sl_v_code_s0
+  commit: e742b30308064110e54652212b4238e89ddfd2dd
+  machine: 2 cores, AMD EPYC
+  size_bytes: 16201471
+  sha256: 01b760feb2f92fdb6e6dc94038551049e828bc8c6abb7688cc7451cf5ddc10cd
+  step0_score: 884.9
+  step0_games: 39
+  step0_test: 25,000 agent steps, 1 env, seed 10000
