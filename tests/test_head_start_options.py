@@ -378,19 +378,26 @@ def test_an_adapted_kl_coefficient_continues_across_a_resume(tmp_path):
     assert resumed.extra_state["transfer_kl_coeff"] is again.kl_coeff  # saved as it adapts
 
 
-def test_the_winning_method_is_sl_all_with_the_kl_candidate_and_turns_back_into_the_paper():
-    """``+method=sl_all_kl`` (issue 27's winner) is ``+method=sl_all +candidate=kl_decay_500k``
-    to the last key; ``candidate=paper`` on top of it gives the paper's [SL] all back."""
+@pytest.mark.parametrize(
+    ("winner", "base"), [("sl_all_kl", "sl_all"), ("sl_v_code_all_kl", "sl_v_code_all")]
+)
+def test_each_kl_method_is_its_base_with_the_kl_candidate_and_turns_back_into_it(
+    winner: str, base: str
+):
+    """``+method=sl_all_kl`` (issue 27's winner from [SL]) and ``+method=sl_v_code_all_kl`` (from
+    the authors' code's [SL+V]) are their base method with ``+candidate=kl_decay_500k`` to the
+    last key; ``candidate=paper`` on top gives the base method back."""
 
     def composed(*overrides: str) -> dict:
         with initialize_config_dir(config_dir=CONF_DIR, version_base=None):
             cfg = compose("config", overrides=["+exp=mspacman", *overrides])
         return OmegaConf.to_container(cfg, resolve=False)
 
-    winner = composed("+method=sl_all_kl")
-    assert winner == composed("+method=sl_all", "+candidate=kl_decay_500k")
-    assert (winner["transfer"]["kl_coeff"], winner["transfer"]["kl_decay_steps"]) == (1.0, 500_000)
-    assert composed("+method=sl_all_kl", "candidate=paper") == composed("+method=sl_all")
+    with_kl = composed(f"+method={winner}")
+    assert with_kl == composed(f"+method={base}", "+candidate=kl_decay_500k")
+    assert (with_kl["transfer"]["kl_coeff"], with_kl["transfer"]["kl_decay_steps"]) == (1.0, 500_000)
+    assert composed(f"+method={winner}", "candidate=paper") == composed(f"+method={base}")
+    assert composed(f"+method={base}")["transfer"]["kl_coeff"] == 0.0
 
 
 def test_the_combined_candidate_is_its_two_candidates_together():
