@@ -395,7 +395,8 @@ def test_each_kl_method_is_its_base_with_the_kl_candidate_and_turns_back_into_it
 
     with_kl = composed(f"+method={winner}")
     assert with_kl == composed(f"+method={base}", "+candidate=kl_decay_500k")
-    assert (with_kl["transfer"]["kl_coeff"], with_kl["transfer"]["kl_decay_steps"]) == (1.0, 500_000)
+    transfer = with_kl["transfer"]
+    assert (transfer["kl_coeff"], transfer["kl_decay_steps"]) == (1.0, 500_000)
     assert composed(f"+method={winner}", "candidate=paper") == composed(f"+method={base}")
     assert composed(f"+method={base}")["transfer"]["kl_coeff"] == 0.0
 

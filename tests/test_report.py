@@ -32,6 +32,7 @@ from torchrl_saev.reporting import (
     steps_to_threshold,
     summarise_runs,
 )
+from torchrl_saev.reporting.curves import LEGEND_INSIDE_MAX
 from torchrl_saev.reporting.runs import head_start_label
 from torchrl_saev.reporting.runs import testing_protocol as protocol_of
 from torchrl_saev.reporting.training_log import plot_training_log
@@ -271,6 +272,23 @@ def test_figure_lines_are_the_computed_means(tmp_path: Path, two_seeds: Path) ->
     np.testing.assert_allclose(line.get_ydata(), [2.0, 5.5, 9.0, 21.0, 20.0])
     assert line.get_label() == "A3CTB+SIL (n=2)"
     np.testing.assert_allclose(fig.axes[0].lines[0].get_ydata(), [0.0, 10.0, 30.0])
+
+
+@pytest.mark.parametrize("methods", [LEGEND_INSIDE_MAX, LEGEND_INSIDE_MAX + 1])
+def test_a_crowded_panel_has_its_legend_beside_it_not_over_its_curves(
+    tmp_path: Path, methods: int
+) -> None:
+    from matplotlib.backends.backend_agg import FigureCanvasAgg
+
+    for seed in range(methods):  # one method per seed: a different pre-training label each
+        write_run(tmp_path, f"m{seed}", SEED0, seed=seed, pretrain=("sl", f"[SL] {seed}"))
+    fig = plot_curves(compute_curves(find_runs([tmp_path])))
+    FigureCanvasAgg(fig).draw()
+    (ax,) = fig.axes
+    assert len(ax.lines) == methods
+    legend_left = ax.get_legend().get_window_extent().x0
+    beside = legend_left > ax.get_window_extent().x1
+    assert beside == (methods > LEGEND_INSIDE_MAX)
 
 
 def test_a_method_beyond_the_paper_is_drawn_in_its_paper_methods_colour(tmp_path: Path) -> None:

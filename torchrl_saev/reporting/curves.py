@@ -152,20 +152,28 @@ def line_styles(methods: Iterable[str]) -> dict[str, tuple[tuple[float, ...], ob
     return styles
 
 
+#: the most lines a panel's legend sits inside it for; beyond, it goes to the panel's right
+LEGEND_INSIDE_MAX = 4
+
+
 def plot_curves(
     curves: Sequence[Curve], title: str | None = None, note: str | None = None
 ) -> Figure:
     """Testing score against training steps, one panel per game, as in the paper's figures.
 
     Each line is a method's mean over seeds; the band is one standard deviation. ``note``
-    (e.g. the testing protocol) goes under the x-axis label.
+    (e.g. the testing protocol) goes under the x-axis label. The legend sits inside each
+    panel, or to its right where a panel has more than :data:`LEGEND_INSIDE_MAX` lines.
     """
     games = sorted({c.game for c in curves})
     if not games:
         raise ValueError("plot_curves needs at least one curve")
-    fig = Figure(figsize=(6 * len(games), 4.2), layout="tight")
-    axes = fig.subplots(1, len(games), squeeze=False)
     styles = line_styles(c.method for c in curves)
+    per_panel = max(sum(c.game == game for c in curves) for game in games)
+    # more lines than this and "best" has no free corner: the legend would hide a curve
+    legend_beside = per_panel > LEGEND_INSIDE_MAX
+    fig = Figure(figsize=((9.5 if legend_beside else 6) * len(games), 4.2), layout="tight")
+    axes = fig.subplots(1, len(games), squeeze=False)
     for ax, game in zip(axes[0], games, strict=True):
         for curve in (c for c in curves if c.game == game):
             color, linestyle = styles[curve.method]
@@ -187,7 +195,10 @@ def plot_curves(
         ax.xaxis.set_major_formatter(FuncFormatter(lambda x, _: format_steps(x)))
         ax.set_ylabel("testing score")
         ax.grid(alpha=0.3)
-        ax.legend(loc="best", fontsize="small")
+        if legend_beside:
+            ax.legend(loc="upper left", bbox_to_anchor=(1.02, 1.0), fontsize="small")
+        else:
+            ax.legend(loc="best", fontsize="small")
     if title:
         fig.suptitle(title)
     return fig
