@@ -182,3 +182,26 @@ MsPacman_sl_v_code_s0:
   step0_score: 884.9
   step0_games: 39
   step0_test: 25,000 agent steps, 1 env, seed 10000
+MsPacman_sl_v_code_s1:
+  file: MsPacman_sl_v_code_s1.pt
+  game: MsPacman
+  variant: '[SL+V], the authors'' code'
+  pretraining: sl_v_code
+  updates: 50000
+  cache_key: fc24f17898c84dca
+  return_space:
+    gamma: 0.99
+    transformed: true
+    clip_rewards: false
+    reward_shift: 1.89
+  wall_time_s: 2573
+  accuracy: 0.9656
+  command: python -m torchrl_saev.pretrain game=MsPacman +method=sl_v_code_all seed=1
+    demos.root=/work/shared/atari_human_demo demos.download=false hydra.run.dir=/work/runs_s44/pre_sl_v_code_s1
+  commit: 1bbd32bd5a13ebf256256cc3dfbd9309d6e1eda2
+  machine: 2 cores, AMD EPYC
+  size_bytes: 16201471
+  sha256: 4b53e7ab4fd2e4fb728e6391b5f69f9026c0bc70dce205b596c110ae8e9fbfb5
+  step0_score: 930.0
+  step0_games: 37
+  step0_test: 25,000 agent steps, 1 env, seed 10000
