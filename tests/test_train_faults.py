@@ -155,16 +155,30 @@ def test_a_killed_smoke_run_continues_with_the_same_command_then_resumes_further
 
 
 def live_members(group: int) -> list[int]:
-    """The processes of process group ``group`` that are not zombies (Linux's /proc)."""
+    """The processes of process group ``group`` that still run (Linux's /proc): not
+    zombies, and not exiting (an exiting process's address space, so its command line, is
+    gone before it turns zombie; under load that can outlast the parent's exit)."""
     members = []
     for stat in Path("/proc").glob("[0-9]*/stat"):
         try:
             fields = stat.read_text().rsplit(")", 1)[1].split()
+            running = (stat.parent / "cmdline").read_bytes() != b""
         except OSError:  # it ended while we looked
             continue
-        if fields[0] != "Z" and int(fields[2]) == group:
+        if fields[0] != "Z" and int(fields[2]) == group and running:
             members.append(int(stat.parent.name))
     return members
+
+
+def command_lines(pids: list[int]) -> list[str]:
+    """What each of ``pids`` runs, for an assertion's message."""
+    lines = []
+    for pid in pids:
+        try:
+            lines.append(Path(f"/proc/{pid}/cmdline").read_bytes().replace(b"\0", b" ").decode())
+        except OSError:
+            lines.append(f"{pid} (ended)")
+    return lines
 
 
 @pytest.mark.slow
@@ -195,7 +209,8 @@ def test_sigterm_ends_the_run_with_its_actors_and_the_same_command_continues_it(
     proc.send_signal(signal.SIGTERM)
     try:
         assert proc.wait(timeout=120) == 143
-        assert live_members(proc.pid) == []
+        left = live_members(proc.pid)
+        assert left == [], command_lines(left)
     finally:
         if live_members(proc.pid):
             os.killpg(proc.pid, signal.SIGKILL)
