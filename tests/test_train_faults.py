@@ -162,11 +162,11 @@ def live_members(group: int) -> list[int]:
     for stat in Path("/proc").glob("[0-9]*/stat"):
         try:
             fields = stat.read_text().rsplit(")", 1)[1].split()
-            running = (stat.parent / "cmdline").read_bytes() != b""
+            if fields[0] != "Z" and int(fields[2]) == group:
+                if (stat.parent / "cmdline").read_bytes():
+                    members.append(int(stat.parent.name))
         except OSError:  # it ended while we looked
             continue
-        if fields[0] != "Z" and int(fields[2]) == group and running:
-            members.append(int(stat.parent.name))
     return members
 
 
