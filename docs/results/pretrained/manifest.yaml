@@ -205,3 +205,26 @@ MsPacman_sl_v_code_s1:
   step0_score: 930.0
   step0_games: 37
   step0_test: 25,000 agent steps, 1 env, seed 10000
+MsPacman_sl_v_code_s2:
+  file: MsPacman_sl_v_code_s2.pt
+  game: MsPacman
+  variant: '[SL+V], the authors'' code'
+  pretraining: sl_v_code
+  updates: 50000
+  cache_key: 77978b1c4a20bb14
+  return_space:
+    gamma: 0.99
+    transformed: true
+    clip_rewards: false
+    reward_shift: 1.89
+  wall_time_s: 3715
+  accuracy: 0.9594
+  command: python -m torchrl_saev.pretrain game=MsPacman +method=sl_v_code_all seed=2
+    demos.root=/work/shared/atari_human_demo demos.download=false hydra.run.dir=/work/runs_s46/pre_sl_v_code_s2
+  commit: 370cf1162e33ba6cedc0a9fa5b60956c8557e898
+  machine: 2 cores, AMD EPYC
+  size_bytes: 16201471
+  sha256: 0fce5ed5eec8bcd47ed63c833010a7cc6c0d7f9ab075cf4ab522fa4d72859123
+  step0_score: 977.1
+  step0_games: 38
+  step0_test: 25,000 agent steps, 1 env, seed 10000
