@@ -23,16 +23,24 @@
   ``--precision bf16`` runs our learner with ``precision=bf16`` (what a user whose CPU has
   bf16 units can pick; SB3 has no such option and stays fp32): no longer equal arithmetic,
   so its pairs are reported apart from the equal-work ones.
-- ``ideal_steps_per_s``: 2 / (t_env + t_actor + t_learner), the rate if the per-agent-step
-  costs, each measured alone on one thread in the same sitting, were spread over the two
-  cores with nothing lost: one agent step of the actors' 16 Pong envs stepped as one batch
-  (random actions, as one collector worker steps them), one state
-  of the A3C actor's forward on a batch of 16 (no grad), one learner sample (A3CTB update
-  of a 20-step segment). ``ours_vs_ideal`` is the loop's fraction of it; ``learner_vs_floor``
-  the learner's samples/s over the network's forward+backward floor.
+- ``costs`` (one run after each pair, since the load drifts): ``ideal_steps_per_s`` =
+  2 / (t_env + t_actor + t_learner), the rate if the per-agent-step costs, each measured
+  alone on one thread, were spread over the two cores with nothing lost: one agent step of
+  the actors' 16 Pong envs stepped as one batch (random actions, as one collector worker
+  steps them), one state of the A3C actor's forward on a batch of 16 (no grad), one learner
+  sample (A3CTB update of a 20-step segment); ``learner_vs_floor``, the learner's samples/s
+  over the network's forward+backward floor; and ``learner_alone_samples_per_s``, the
+  learner alone on torch's threads (the loop's learner's) with nothing else running.
+- ``pairs``: each interleaved pair with its ratio, each side's fraction of the ideal, and
+  the two ceilings that a ratio of ``--goal`` (1.3 by default) must fit under. Our loop
+  makes one learner sample per agent step and runs its updates one after the other (each
+  segment's gradient at the parameters the previous update left), so it cannot run faster
+  than its learner alone on both cores, nor than the ideal. ``goal_vs_learner_alone`` and
+  ``goal_vs_ideal`` are the rate the goal asks for (``--goal`` times SB3's) over each
+  ceiling: above 1, no schedule of these costs reaches it on this machine.
 
 Each run is its own subprocess (neither inherits the other's threads or allocations), run
-one after the other, ``--repeats`` times interleaved (sb3, ours, sb3, ours, ...) since a
+one after the other, ``--repeats`` times interleaved (sb3, ours, costs, sb3, ...) since a
 shared machine's load drifts; the medians are compared, and ``pair_ratios`` gives each
 interleaved pair's ours / sb3.
 
@@ -229,6 +237,9 @@ def per_step_costs(env_steps: int, updates: int, threads: int) -> dict:
     import throughput
     import torch
 
+    # the loop's ceiling: its learner alone on the threads it runs on
+    learner_alone = throughput.learner_samples_per_s(updates, "tf")
+    loop_threads = torch.get_num_threads()
     # the ideal spreads one-thread costs over two cores: a cost measured on two threads
     # would count the parallelism twice
     torch.set_num_threads(threads)
@@ -245,6 +256,27 @@ def per_step_costs(env_steps: int, updates: int, threads: int) -> dict:
         "learner_vs_floor": learner / floor,
         "ideal_steps_per_s": 2.0 / (t_env + t_actor + 1.0 / learner),
         "torch_threads": torch.get_num_threads(),
+        "learner_alone_samples_per_s": learner_alone,
+        "learner_alone_threads": loop_threads,
+    }
+
+
+def pair_summary(sb3: dict, ours: dict, costs: dict, goal: float) -> dict:
+    """One interleaved pair's ratio, and the rate ``goal`` x SB3's against the ceilings
+    measured right after it."""
+    theirs, mine = sb3["steps_per_s"], ours["steps_per_s"]
+    ideal, alone = costs["ideal_steps_per_s"], costs["learner_alone_samples_per_s"]
+    return {
+        "sb3_steps_per_s": theirs,
+        "ours_steps_per_s": mine,
+        "ours_vs_sb3": mine / theirs,
+        "ideal_steps_per_s": ideal,
+        "ours_vs_ideal": mine / ideal,
+        "sb3_vs_ideal": theirs / ideal,
+        "learner_alone_samples_per_s": alone,
+        "goal_steps_per_s": goal * theirs,
+        "goal_vs_learner_alone": goal * theirs / alone,
+        "goal_vs_ideal": goal * theirs / ideal,
     }
 
 
@@ -310,6 +342,9 @@ def main() -> None:
         default="fp32",
         help="our learner's precision (SB3 runs fp32); bf16 is not equal arithmetic",
     )
+    parser.add_argument(
+        "--goal", type=float, default=1.3, help="ours/SB3 ratio checked against the ceilings"
+    )
     parser.add_argument("--role", choices=ROLES, help=argparse.SUPPRESS)
     parser.add_argument("--out", help=argparse.SUPPRESS)
     args = parser.parse_args()
@@ -322,28 +357,33 @@ def main() -> None:
         sys.exit("peers.py needs Stable-Baselines3: pip install -e '.[bench]'")
 
     start = time.perf_counter()
-    costs = spawn("costs", args)
-    sb3_runs, our_runs = [], []
+    sb3_runs, our_runs, cost_runs = [], [], []
     for _ in range(args.repeats):
         sb3_runs.append(spawn("sb3", args))
         our_runs.append(spawn("ours", args))
+        cost_runs.append(spawn("costs", args))  # each pair's own: the load drifts
+    pairs = [
+        pair_summary(b, o, c, args.goal)
+        for b, o, c in zip(sb3_runs, our_runs, cost_runs, strict=True)
+    ]
+    ideal = statistics.median(c["ideal_steps_per_s"] for c in cost_runs)
     sb3 = statistics.median(run["steps_per_s"] for run in sb3_runs)
     ours = statistics.median(run["steps_per_s"] for run in our_runs)
     result = {
         "sb3_steps_per_s": sb3,
         "ours_steps_per_s": ours,
         "ours_vs_sb3": ours / sb3,
-        "ideal_steps_per_s": costs["ideal_steps_per_s"],
-        "ours_vs_ideal": ours / costs["ideal_steps_per_s"],
-        "sb3_vs_ideal": sb3 / costs["ideal_steps_per_s"],
+        "ideal_steps_per_s": ideal,
+        "ours_vs_ideal": ours / ideal,
+        "sb3_vs_ideal": sb3 / ideal,
         "sb3_network": args.sb3_network,
         "ours_precision": args.precision,
-        "pair_ratios": [
-            o["steps_per_s"] / b["steps_per_s"] for b, o in zip(sb3_runs, our_runs, strict=True)
-        ],
+        "pair_ratios": [pair["ours_vs_sb3"] for pair in pairs],
+        "goal": args.goal,
+        "pairs": pairs,
         "sb3_runs_steps_per_s": [run["steps_per_s"] for run in sb3_runs],
         "ours_runs_steps_per_s": [run["steps_per_s"] for run in our_runs],
-        "costs": costs,
+        "costs": cost_runs,
         "sb3_runs": sb3_runs,
         "ours_runs": our_runs,
         "steps": args.steps,
@@ -358,7 +398,7 @@ def main() -> None:
                 "sb3": sb3_runs[0]["torch_threads"] if sb3_runs else None,
                 "ours_learner": our_runs[0]["torch_threads"] if our_runs else None,
                 "ours_collector_worker": 1,
-                "costs": costs["torch_threads"],
+                "costs": cost_runs[0]["torch_threads"] if cost_runs else None,
             },
             "versions": {p: version(p) for p in ("torch", "torchrl", "stable_baselines3")},
         },
