@@ -21,6 +21,29 @@ MsPacman_sl_v_ae_s0:
   step0_score: 664.5
   step0_games: 38
   step0_test: 25,000 agent steps, 1 env, seed 10000
+MsPacman_sl_v_s0:
+  file: MsPacman_sl_v_s0.pt
+  game: MsPacman
+  variant: '[SL+V]'
+  pretraining: sl_v
+  updates: 50000
+  cache_key: 25038096b28183b1
+  return_space:
+    gamma: 0.99
+    transformed: true
+    clip_rewards: false
+    reward_shift: 0.0
+  wall_time_s: 6782
+  accuracy: 0.9031
+  command: python -m torchrl_saev.pretrain game=MsPacman +method=sl_v_all seed=0 demos.root=/work/shared/atari_human_demo
+    demos.download=false run_dir=/work/runs_pre2/MsPacman_sl_v_s0
+  commit: f19384160ff46f9d38028800269a297ba9643133
+  machine: 2 cores, AMD EPYC
+  size_bytes: 16201919
+  sha256: 3589b0bdbf46a0ed75831ede63cdd81aff91639b1e89891ecc993e92ebf33c62
+  step0_score: 475.2
+  step0_games: 42
+  step0_test: 25,000 agent steps, 1 env, seed 10000
 Pong_sl_v_s0:
   file: Pong_sl_v_s0.pt
   game: Pong
