@@ -14,7 +14,8 @@ loggers into ``<logger.dir>/pretrain``, and stores the final checkpoint in the
 cache ``<cache_dir>/<game>_<name>_<hash>.pt`` that every run with the same
 pre-training configuration reuses. It prints that path. Each start is recorded in
 ``<run_dir>/provenance.yaml`` (command, commit, machine), which publishing the network
-(``python -m torchrl_saev.reporting.results_page publish``) reads.
+(``python -m torchrl_saev.reporting.results_page publish``) reads. ``-v`` shows tracebacks
+and the other libraries' start-up lines (:mod:`torchrl_saev.quiet`).
 """
 
 from __future__ import annotations
@@ -32,6 +33,7 @@ from torchrl_saev.data import demo_episodes
 from torchrl_saev.data.sources import canonical_source
 from torchrl_saev.envs.games import resolve_game
 from torchrl_saev.pretraining import DemoSource, PretrainJob, run_pretraining
+from torchrl_saev.quiet import hide_library_lines
 from torchrl_saev.settings.checks import check_pretrain_settings, run_dir_of
 from torchrl_saev.settings.packaged_conf import CONFIG_PATH
 from torchrl_saev.settings.schema import RunSettings
@@ -80,6 +82,7 @@ def stored_pretrain_config(cfg: DictConfig) -> DictConfig:
 
 @hydra.main(config_path=CONFIG_PATH, config_name="config", version_base=None)
 def main(cfg: DictConfig) -> None:
+    hide_library_lines()
     with reported_errors("pretrain"):
         cfg = stored_pretrain_config(cfg) if cfg.resume else cfg
         settings = check_pretrain_settings(cfg)

@@ -6,6 +6,7 @@ Examples::
     python -m torchrl_saev.train +exp=pong pretrain=none algo=a3c   # the baseline
     python -m torchrl_saev.train +exp=smoke                # a tiny run
     python -m torchrl_saev.train resume=runs/2026-12-13/10-00-00_Pong_a3ctb
+    python -m torchrl_saev.train -v +exp=smoke             # tracebacks, libraries' start lines
 """
 
 from __future__ import annotations
@@ -27,6 +28,7 @@ from torchrl_saev.cli.errors import reported_errors, sigterm_as_exit, take_verbo
 from torchrl_saev.cli.launchers import launcher_problem
 from torchrl_saev.envs import resolve_game
 from torchrl_saev.pretrain import pretrain_job
+from torchrl_saev.quiet import hide_library_lines
 from torchrl_saev.reporting.curves import plot_run_scores
 from torchrl_saev.return_space import ReturnSpace
 from torchrl_saev.settings.checks import check_settings
@@ -289,6 +291,7 @@ def resolve_auto_resume(cfg: DictConfig) -> DictConfig:
 
 @hydra.main(config_path=CONFIG_PATH, config_name="config", version_base=None)
 def main(cfg: DictConfig) -> None:
+    hide_library_lines()
     with reported_errors("train"), sigterm_as_exit():
         _train(cfg)
 

@@ -8,7 +8,9 @@ transfer, a report, a missing extra) is printed as
 code 2; a full disk ends a run that had started, with code 1. Hydra's traceback and its
 "Set the environment variable HYDRA_FULL_ERROR=1" hint are not shown, since the message
 already names the file, key or value. ``HYDRA_FULL_ERROR=1`` or ``-v`` shows the
-traceback. Any other exception is a bug or an unforeseen failure and keeps its traceback.
+traceback; ``-v`` also shows the other libraries' start-up lines that
+:mod:`torchrl_saev.quiet` hides. Any other exception is a bug or an unforeseen failure
+and keeps its traceback.
 ``train`` also ends on SIGTERM (a scheduler's stop) through ``SystemExit`` with code 143
 (:func:`sigterm_as_exit`), so that it shuts its actors and its testing process down.
 """
@@ -31,6 +33,7 @@ from torchrl_saev.data.download import DownloadError
 from torchrl_saev.data.errors import DemoDataError
 from torchrl_saev.envs.games import UnknownGameError
 from torchrl_saev.pretraining.transfer import TransferError
+from torchrl_saev.quiet import set_verbose
 from torchrl_saev.reporting.runs import ReportError
 from torchrl_saev.return_space import ReturnSpaceError
 from torchrl_saev.settings.errors import SettingsError
@@ -70,10 +73,12 @@ def wants_traceback() -> bool:
 
 def take_verbose_flag(argv: list[str]) -> list[str]:
     """Removes ``-v``/``--verbose`` from a Hydra command line (Hydra would refuse it) and
-    asks for tracebacks through ``HYDRA_FULL_ERROR=1``, which Hydra honours too."""
+    asks for tracebacks through ``HYDRA_FULL_ERROR=1``, which Hydra honours too, and for
+    the other libraries' start-up lines (:func:`~torchrl_saev.quiet.set_verbose`)."""
     kept = [a for a in argv if a not in VERBOSE_FLAGS]
     if len(kept) != len(argv):
         os.environ["HYDRA_FULL_ERROR"] = "1"
+        set_verbose()
     return kept
 
 

@@ -37,6 +37,7 @@ from torchrl.envs import EnvBase, GymWrapper, default_info_dict_reader
 
 from torchrl_saev.envs.frames import observe, resize_to_input
 from torchrl_saev.envs.games import gym_id, minimal_action_set, resolve_game
+from torchrl_saev.quiet import hide_ale_banner
 
 ACTION_REPEAT = 4
 NOOP = ale_py.Action.NOOP.value
@@ -219,8 +220,10 @@ def make_gym_atari_env(
     noop_max: int = 30,
     clip_rewards: bool = False,
 ) -> AtariFrames:
-    """The plain gymnasium env (no TorchRL) behind :func:`make_atari_env`."""
+    """The plain gymnasium env (no TorchRL) behind :func:`make_atari_env`, made without
+    ALE's banner unless verbose (:mod:`torchrl_saev.quiet`)."""
     game = resolve_game(game)
+    hide_ale_banner()  # here: every process that makes an env (the spawned actors too) runs it
     env = gym.make(
         gym_id(game),
         frameskip=1,

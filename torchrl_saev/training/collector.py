@@ -43,6 +43,12 @@ def actors_per_worker(num_actors: int, num_workers: int) -> int:
     return num_actors // num_workers
 
 
+def whole_batches(total_steps: int, frames_per_batch: int) -> int:
+    """``total_steps`` rounded up to whole batches: the collector yields whole batches
+    either way, and TorchRL warns of a ``total_frames`` that is not a multiple."""
+    return -(-total_steps // frames_per_batch) * frames_per_batch
+
+
 def make_collector(
     make_env: EnvMaker,
     policy: TensorDictModuleBase,
@@ -56,6 +62,7 @@ def make_collector(
 ) -> MultiAsyncCollector:
     """A collector yielding ``[actors_per_worker, t_max]`` batches until ``total_steps``."""
     per_worker = actors_per_worker(num_actors, num_workers)
+    frames_per_batch = per_worker * t_max
     makers = [
         functools.partial(
             actor_env,
@@ -69,8 +76,8 @@ def make_collector(
     collector = MultiAsyncCollector(
         makers,
         policy,
-        frames_per_batch=per_worker * t_max,
-        total_frames=total_steps,
+        frames_per_batch=frames_per_batch,
+        total_frames=whole_batches(total_steps, frames_per_batch),
         policy_device=policy_device,
         storing_device="cpu",
         env_device="cpu",
