@@ -1,6 +1,7 @@
-"""docs/results.md says what its committed runs measured: every score in its tables is the
-one the cited ``scores.csv`` holds at that step, and the page carries the tables that
-``results_page tables`` draws from those files today."""
+"""The results pages say what their committed runs measured: every score in the runs page's
+tables is the one the cited ``scores.csv`` holds at that step, every generated block of the
+pages is what ``python -m torchrl_saev.reporting.pages`` draws from those files today, and
+the pages stay short and describe the results as they are."""
 
 from __future__ import annotations
 
@@ -12,11 +13,13 @@ import pytest
 import yaml
 
 from torchrl_saev.artefacts.run_dir import RunDir
+from torchrl_saev.reporting.pages import BLOCK, PAGES, choices_table, main, regenerate, render
 from torchrl_saev.reporting.results_page import collect_run, run_summary, tables
+from torchrl_saev.reporting.runs import ReportError
 
 ROOT = Path(__file__).resolve().parents[1]
-PAGE = ROOT / "docs" / "results.md"
 RESULTS = ROOT / "docs" / "results"
+RUNS_PAGE = RESULTS / "runs.md"
 
 
 def parse_steps(text: str) -> int:
@@ -41,12 +44,12 @@ def score_tables(page: str) -> list[tuple[list[int], list[list[str]]]]:
     return found
 
 
-def test_every_score_on_the_page_is_the_cited_scores_csv():
-    page = PAGE.read_text()
+def test_every_score_on_the_runs_page_is_the_cited_scores_csv():
+    page = RUNS_PAGE.read_text()
     checked = 0
     for steps, body in score_tables(page):
         for cells in body:
-            if not cells[-1].startswith("`runs/"):
+            if not cells[-1].startswith("`"):
                 continue  # the random policy's and the demonstrations' rows
             scores_csv = RESULTS / cells[-1].strip("`") / "scores.csv"
             with open(scores_csv, newline="") as f:
@@ -62,13 +65,49 @@ def test_every_score_on_the_page_is_the_cited_scores_csv():
     assert checked > 0
 
 
-def test_the_page_carries_todays_tables():
-    assert tables(RESULTS) in PAGE.read_text()
+def test_regenerating_the_pages_from_the_committed_runs_changes_nothing():
+    assert regenerate(ROOT, RESULTS, write=False) == []
 
 
-def test_the_readme_links_the_results_page_on_its_first_screen():
-    first_screen = "\n".join((ROOT / "README.md").read_text().splitlines()[:25])
-    assert "docs/results.md" in first_screen
+def generated(text: str, name: str) -> list[str]:
+    """The lines of the block ``name`` in ``text``."""
+    bodies = [m["body"] for m in BLOCK.finditer(text) if m["name"] == name]
+    assert len(bodies) == 1, name
+    return bodies[0].rstrip("\n").splitlines()
+
+
+def first_screen() -> list[str]:
+    lines = (ROOT / "README.md").read_text().splitlines()
+    return lines[: lines.index("## Two commands")]
+
+
+def test_the_readme_first_screen_is_short_and_its_numbers_are_the_generated_ones():
+    screen = first_screen()
+    assert len(screen) <= 35
+    assert "docs/results.md" in "\n".join(screen[:25])
+    assert "benchmarks/README.md" in "\n".join(screen)
+    assert generated("\n".join(screen) + "\n", "choices") == choices_table(RESULTS)
+
+
+@pytest.mark.parametrize(
+    ("page", "most"),
+    [
+        ("docs/results.md", 250),
+        ("docs/head_start.md", 150),
+        ("benchmarks/README.md", 200),
+    ],
+)
+def test_a_page_is_short_and_has_no_dates_of_work_or_issue_numbers(page, most):
+    text = (ROOT / page).read_text()
+    assert len(text.splitlines()) <= most
+    prose = BLOCK.sub("", text)  # a generated table's dates are its runs' provenance
+    assert not re.findall(r"\b20\d\d-\d\d-\d\d\b|\bissues? \d+", prose, re.IGNORECASE)
+
+
+def test_the_results_page_names_the_prior_art_of_the_options():
+    text = (ROOT / "docs" / "results.md").read_text()
+    assert "Kickstarting Deep Reinforcement Learning" in text
+    assert "DQfD" in (ROOT / "docs" / "head_start.md").read_text()
 
 
 @pytest.fixture
@@ -114,4 +153,37 @@ def test_a_collected_run_carries_its_summary_and_makes_a_table(run, tmp_path):
     text = tables(into)
     assert "### Pong: testing score (25,000-step tests on 1 env)" in text
     assert "| A3CTB+SIL | 0 | -20.5 | -19.2 | `runs/Pong_baseline_s0` |" in text
-    assert "| none | the tests, 10 min | `python -m torchrl_saev.train" in text
+    # no provenance.yaml: where and when it ran is not known; 400 s is 0.11 h
+    assert (
+        "| `runs/Pong_baseline_s0` | A3CTB+SIL | 0 | none | ? | ? | ? cores, ? | 0.11 h | 250.0 "
+        "| 1.5 | the tests, 10 min | `python -m torchrl_saev.train" in text
+    )
+
+
+def test_a_block_is_drawn_again_between_its_markers(run, tmp_path):
+    into = tmp_path / "published"
+    collect_run(run, into)
+    page = "before\n<!-- generated: runs -->\nstale\n<!-- end: runs -->\nafter\n"
+    drawn = render(page, into)
+    assert drawn == f"before\n<!-- generated: runs -->\n{tables(into)}\n<!-- end: runs -->\nafter\n"
+    assert render(drawn, into) == drawn
+    with pytest.raises(ReportError, match="notes.md: unknown generated block 'scores'"):
+        render("<!-- generated: scores -->\n<!-- end: scores -->", into, "notes.md")
+
+
+def test_pages_check_says_a_stale_page_and_pages_rewrites_it(run, tmp_path, capsys):
+    into = tmp_path / "published"
+    collect_run(run, into)
+    root = tmp_path / "repo"
+    for name in PAGES:
+        (root / name).parent.mkdir(parents=True, exist_ok=True)
+        (root / name).write_text("# page\n")
+    stale = root / "docs" / "results" / "runs.md"
+    stale.write_text("<!-- generated: runs -->\n<!-- end: runs -->\n")
+    args = [str(into), "--root", str(root)]
+    assert main([*args, "--check"]) == 1
+    assert stale.read_text() == "<!-- generated: runs -->\n<!-- end: runs -->\n"
+    assert capsys.readouterr().out == f"{stale}: not today\n"
+    assert main(args) == 0
+    assert tables(into) in stale.read_text()
+    assert main([*args, "--check"]) == 0

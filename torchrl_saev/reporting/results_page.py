@@ -18,8 +18,10 @@ and their manifest, :mod:`~torchrl_saev.reporting.published_networks`).
     python -m torchrl_saev.reporting.results_page demos --root <demos root> --into docs/results
     python -m torchrl_saev.reporting.results_page tables docs/results
 
-``tests/test_results_page.py`` checks the page's score table against the copied
-``scores.csv`` files it cites.
+``python -m torchrl_saev.reporting.pages docs/results`` draws every table of the
+documentation pages from these files (:mod:`~torchrl_saev.reporting.pages`);
+``tests/test_results_page.py`` checks that it changes nothing, and the score tables against
+the copied ``scores.csv`` files they cite.
 """
 
 from __future__ import annotations
@@ -220,6 +222,36 @@ def published_runs(results: Path) -> list[PublishedRun]:
     return sorted(runs, key=lambda r: (r.game, method_sort_key(r.method), r.seed))
 
 
+#: the folders under a results folder that hold collected runs (``<folder>/runs/*``): the
+#: study's and the head-start candidates'
+RUN_FOLDERS = (".", "head_start")
+
+
+def all_runs(results: Path) -> list[PublishedRun]:
+    """Every collected run under ``results``, in the tables' order."""
+    runs = [
+        run
+        for folder in RUN_FOLDERS
+        if (Path(results) / folder / "runs").is_dir()
+        for run in published_runs(Path(results) / folder)
+    ]
+    return sorted(runs, key=lambda r: (r.game, method_sort_key(r.method), r.seed))
+
+
+def study_runs(results: Path) -> list[PublishedRun]:
+    """The runs that reached their game's last test (not the candidates' shorter screens)."""
+    runs = all_runs(results)
+    last: dict[str, int] = {}
+    for run in runs:
+        last[run.game] = max(last.get(run.game, 0), max(run.scores))
+    return [r for r in runs if format_steps(max(r.scores)) == format_steps(last[r.game])]
+
+
+def _link(run: PublishedRun, results: Path) -> str:
+    """The run's folder relative to ``results`` (where the runs page sits)."""
+    return f"`{run.path.relative_to(results).as_posix()}`"
+
+
 def score_table(runs: Sequence[PublishedRun], game: str, results: Path) -> list[str]:
     """Each run's testing score at every evaluation (a blank where it has none), the
     random policy's and the demonstrations' on the same game."""
@@ -231,7 +263,7 @@ def score_table(runs: Sequence[PublishedRun], game: str, results: Path) -> list[
     ]
     for run in mine:
         cells = [f"{run.scores[s]:.1f}" if s in run.scores else "" for s in steps]
-        lines.append(markdown_row([run.method, run.seed, *cells, f"`runs/{run.path.name}`"]))
+        lines.append(markdown_row([run.method, run.seed, *cells, _link(run, results)]))
     for row in _read_csv(results / "random.csv"):
         if row["game"] == game:
             label = f"random policy ({int(row['steps']):,} steps, {row['games']} games)"
@@ -246,27 +278,27 @@ def score_table(runs: Sequence[PublishedRun], game: str, results: Path) -> list[
     return lines
 
 
-def runs_table(runs: Sequence[PublishedRun]) -> list[str]:
-    """Per run: agent steps/s, SIL:A3C ratio, wall time, machine, commit, the network it
-    started from, what else ran beside it, command."""
-    lines = [
-        markdown_row(
-            [
-                "game",
-                "method",
-                "steps",
-                "agent steps/s",
-                "SIL:A3C",
-                "wall time",
-                "machine",
-                "commit",
-                "network",
-                "what else ran",
-                "command",
-            ]
-        ),
-        markdown_row(["---"] * 11),
-    ]
+RUNS_HEADER = (
+    "run",
+    "method",
+    "seed",
+    "network",
+    "started",
+    "commit",
+    "machine",
+    "wall time",
+    "agent steps/s",
+    "SIL:A3C",
+    "what else ran",
+    "command",
+)
+
+
+def runs_table(runs: Sequence[PublishedRun], results: Path) -> list[str]:
+    """Per run, from its ``summary.yaml`` and ``provenance.yaml``: the network it started
+    from, when and where it started (commit, machine), its wall time, agent steps/s and
+    SIL:A3C ratio, what else ran beside it and its command."""
+    lines = [markdown_row(RUNS_HEADER), markdown_row(["---"] * len(RUNS_HEADER))]
     for run in runs:
         s = run.summary
         first = run.starts[0] if run.starts else {}
@@ -278,15 +310,16 @@ def runs_table(runs: Sequence[PublishedRun]) -> list[str]:
         lines.append(
             markdown_row(
                 [
-                    run.game,
+                    _link(run, results),
                     run.method,
-                    format_steps(s.get("steps", 0)),
+                    run.seed,
+                    network_cell(first, run.pretrained),
+                    str(first.get("started", "?"))[:16].replace("T", " "),
+                    commit,
+                    machine,
+                    f"{hours:.2f} h",
                     s.get("steps_per_s", ""),
                     s.get("sil_sample_ratio", ""),
-                    f"{hours:.2f} h",
-                    machine,
-                    commit,
-                    network_cell(first, run.pretrained),
                     s.get("beside") or "not recorded",
                     f"`{s.get('command', '')}`",
                 ]
@@ -321,20 +354,21 @@ def pretrain_table(results: Path) -> list[str]:
 
 
 def tables(results: Path) -> str:
-    """The page's tables, as markdown."""
+    """The runs page's tables, as markdown: each game's testing scores of the study's runs,
+    every run's provenance, the pre-trainings and the published networks."""
     results = Path(results)
-    runs = published_runs(results)
+    study = study_runs(results)
     out = []
-    for game in sorted({r.game for r in runs}):
-        protocol = {r.testing for r in runs if r.game == game}
+    for game in sorted({r.game for r in study}):
+        protocol = {r.testing for r in study if r.game == game}
         tested = ", ".join(f"{s:,}-step tests on {n} env" for s, n in sorted(protocol))
-        out += [f"### {game}: testing score ({tested})", "", *score_table(runs, game, results), ""]
-    out += ["### Runs", "", *runs_table(runs), ""]
+        out += [f"### {game}: testing score ({tested})", "", *score_table(study, game, results), ""]
+    out += ["### Runs", "", *runs_table(all_runs(results), results), ""]
     if (results / "pretrain.csv").is_file():
         out += ["### Pre-training", "", *pretrain_table(results), ""]
     if published.read_manifest(results / PRETRAINED):
         out += ["### Published pre-trained networks", "", *networks_table(results), ""]
-    return "\n".join(out)
+    return "\n".join(out).rstrip("\n")
 
 
 RESULTS_FOLDER = "the results folder, e.g. docs/results"
@@ -369,7 +403,7 @@ def main(argv: Sequence[str] | None = None) -> int:
     demos.add_argument("--root", type=Path, required=True)
     demos.add_argument("--game", nargs="+", default=["MsPacman", "Pong"])
     demos.add_argument("--into", type=Path, required=True)
-    show = commands.add_parser("tables", help="print the page's tables")
+    show = commands.add_parser("tables", help="print the runs page's tables")
     show.add_argument("results", type=Path)
     args = parser.parse_args(argv)
     if args.action == "collect":
