@@ -8,7 +8,13 @@ from pathlib import Path
 import pytest
 
 from torchrl_saev.artefacts.run_dir import RunDir
-from torchrl_saev.reporting.head_start_goal import check_goal, goal_table, main, seed_means
+from torchrl_saev.reporting.head_start_goal import (
+    check_goal,
+    goal_table,
+    interval_goals,
+    main,
+    seed_means,
+)
 from torchrl_saev.reporting.results_page import PublishedRun
 from torchrl_saev.reporting.runs import ReportError
 
@@ -159,3 +165,75 @@ def test_the_command_checks_runs_or_their_seed_means(tmp_path, capsys):
         " (100k-300k) | none | 0.92 (floor 0.80) | 1.23 | met |"
     )
     assert main([str(kl[0].path), "--baselines", str(tmp_path / "absent")]) != 0
+
+
+# The interval form: five seeds of each, the same score at a test unless a test says
+# otherwise, so that each CI is the point itself and every margin is worked out by hand.
+STEP0_SEEDS = (800.0, 900.0, 1000.0, 1100.0, 5000.0)  # IQM: (900 + 1000 + 1100) / 3 = 1000
+ABOVE = {100_160: 900.0, 200_000: 950.0, 300_000: 1200.0}
+FLAT_BASELINE = {0: 250.0, 100_160: 500.0, 200_000: 600.0, 300_000: 650.0}
+
+
+def seeds_of(tmp_path: Path, curve: dict[int, float], n: int = 5, step0=STEP0_SEEDS) -> list:
+    """``n`` seeds of [SL] + KL with ``curve`` from 100k on and ``step0[seed]`` at 0."""
+    return [
+        run(tmp_path, f"MsPacman_kl_s{s}", {0: step0[s], **curve}, seed=s, kl=True).path
+        for s in range(n)
+    ]
+
+
+def baseline_seeds(tmp_path: Path, n: int = 5) -> list:
+    return [run(tmp_path, f"MsPacman_baseline_s{s}", FLAT_BASELINE, seed=s).path for s in range(n)]
+
+
+def test_the_interval_form_is_met_when_every_interval_lies_above(tmp_path):
+    (check,) = interval_goals(seeds_of(tmp_path, ABOVE), baseline_seeds(tmp_path), reps=500)
+    assert (check.method, check.n, check.step0) == ("[SL] + KL 1 to 0 over 500k", 5, 1000.0)
+    assert check.tests == ("100k", "200k", "300k")
+    (against,) = check.against
+    assert (against.baseline, against.n) == ("A3CTB+SIL", 5)
+    assert against.iqm_margin == {"100k": 400.0, "200k": 350.0, "300k": 550.0}
+    assert against.improvement_margin == {"100k": 0.5, "200k": 0.5, "300k": 0.5}
+    assert [(s.seed, s.lowest_test, s.lowest, s.last) for s in check.seeds] == [
+        (s, "100k", 0.9, 1.2) for s in range(5)
+    ]
+    assert check.failures() == [] and check.met
+
+
+def test_the_interval_form_says_where_it_fails_and_by_how_much(tmp_path):
+    below = {**ABOVE, 200_000: 590.0}  # 10 under the baseline's 600, 0.59 of step 0
+    (check,) = interval_goals(seeds_of(tmp_path, below), baseline_seeds(tmp_path, 4), reps=500)
+    assert check.failures() == [
+        "4 seed(s) of `A3CTB+SIL` (the goal asks 5)",
+        "IQM CI not above `A3CTB+SIL`'s at 200k (by 10)",
+        "P(improvement over `A3CTB+SIL`) CI not above 0.5 at 200k (by 0.50)",
+        *(f"seed {s}: 200k at 0.59 of the step-0 IQM (floor 0.80)" for s in range(5)),
+    ]
+    assert not check.met
+    # the seeds' IQM is where the network starts: seed 0's 800 at step 0 does not count
+    ends_low = {**ABOVE, 300_000: 1000.0}
+    (check,) = interval_goals(
+        seeds_of(tmp_path / "low", ends_low), baseline_seeds(tmp_path / "low"), reps=500
+    )
+    assert check.failures() == [f"seed {s}: last test at 1.00 of the step-0 IQM" for s in range(5)]
+
+
+def test_one_seed_has_no_interval_and_the_command_says_so(tmp_path, capsys):
+    mine = seeds_of(tmp_path, ABOVE, n=1)
+    base = baseline_seeds(tmp_path, 2)
+    argv = [*map(str, mine), "--baselines", *map(str, base), "--intervals", "--reps", "500"]
+    assert main(argv) == 0
+    lines = capsys.readouterr().out.splitlines()
+    assert lines[2] == (
+        "| [SL] + KL 1 to 0 over 500k | MsPacman | A3CTB+SIL | 1 vs 2 | 0 of 3 tests (100k-300k)"
+        " | 0 of 3 tests (100k-300k) |"
+    )
+    assert lines[6] == (
+        "| [SL] + KL 1 to 0 over 500k | MsPacman | 0 | 800.0 | 1.12 at 100k (floor 0.80) | 1.50 |"
+    )
+    assert lines[-1] == (
+        "- [SL] + KL 1 to 0 over 500k, MsPacman: missed: 1 seed(s) of the method (the goal asks"
+        " 5); 2 seed(s) of `A3CTB+SIL` (the goal asks 5); IQM CI not above `A3CTB+SIL`'s: no CI"
+        " at any test (one run on a side); P(improvement over `A3CTB+SIL`) CI not above 0.5: no"
+        " CI at any test (one run on a side)"
+    )

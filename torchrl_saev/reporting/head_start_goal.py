@@ -14,19 +14,34 @@ prints one row per run: the tests at which it is not above every baseline (and b
 much it is below the highest), its lowest test and its last one as fractions of step 0,
 and whether the goal is met. ``--seed-means`` checks instead each method's mean over its
 seeds (the runs of one game and method) against each baseline method's mean over its seeds.
+
+``--intervals`` checks the goal in its interval form (:func:`check_interval_goal`, with
+rliable, :mod:`~torchrl_saev.reporting.intervals`): for each method among the runs against
+each baseline method, at every test from ``first`` on, that the method's IQM CI over its
+seeds lies wholly above the baseline's and that the CI of its probability of improvement
+over the baseline lies above 0.5; per seed of the method, no test there below ``floor``
+times the method's step-0 IQM (one step-0 test is as noisy as any other: the seeds' IQM is
+the better estimate of where the network starts) and the last test above it; and at least
+``--min-seeds`` seeds (5) of the method and of each baseline. It prints where it fails and
+by how much.
 """
 
 from __future__ import annotations
 
 import argparse
+import math
 import sys
 from collections.abc import Mapping, Sequence
 from dataclasses import dataclass
 from pathlib import Path
+from typing import TYPE_CHECKING
 
 from torchrl_saev.cli.errors import run_command
 from torchrl_saev.reporting.results_page import PublishedRun
-from torchrl_saev.reporting.runs import ReportError, format_steps, markdown_row
+from torchrl_saev.reporting.runs import ReportError, find_runs, format_steps, markdown_row
+
+if TYPE_CHECKING:  # rliable, which intervals needs, is the `report` extra
+    from torchrl_saev.reporting.intervals import Intervals
 
 
 @dataclass(frozen=True)
@@ -173,6 +188,233 @@ def goal_table(checks: Sequence[GoalCheck]) -> list[str]:
     return lines
 
 
+@dataclass(frozen=True)
+class Against:
+    """A method against one baseline at each test: by how much the low end of the
+    method's IQM CI lies above the high end of the baseline's (``iqm_margin``, in points),
+    and the low end of the probability of improvement's CI above 0.5
+    (``improvement_margin``); a margin <= 0 fails, NaN is no CI (one run on a side)."""
+
+    baseline: str
+    n: int
+    iqm_margin: dict[str, float]
+    improvement_margin: dict[str, float]
+
+
+@dataclass(frozen=True)
+class SeedKept:
+    """One seed of the method from ``first`` on: its lowest test and its last one, as
+    fractions of the method's step-0 IQM."""
+
+    seed: int
+    lowest_test: str
+    lowest: float
+    last: float
+
+
+@dataclass(frozen=True)
+class IntervalGoalCheck:
+    """What the goal's interval form asks of one method on one game, measured;
+    :meth:`failures` says where it fails and by how much, :attr:`met` is the verdict."""
+
+    game: str
+    method: str
+    n: int
+    step0: float
+    tests: tuple[str, ...]
+    against: tuple[Against, ...]
+    seeds: tuple[SeedKept, ...]
+    floor: float
+    min_seeds: int
+
+    def failures(self) -> list[str]:
+        found = []
+        if self.n < self.min_seeds:
+            found.append(f"{self.n} seed(s) of the method (the goal asks {self.min_seeds})")
+        for a in self.against:
+            if a.n < self.min_seeds:
+                found.append(f"{a.n} seed(s) of `{a.baseline}` (the goal asks {self.min_seeds})")
+            found += _margin_failures(a.iqm_margin, f"IQM CI not above `{a.baseline}`'s", 0)
+            found += _margin_failures(
+                a.improvement_margin, f"P(improvement over `{a.baseline}`) CI not above 0.5", 2
+            )
+        for s in self.seeds:
+            if s.lowest < self.floor:
+                found.append(
+                    f"seed {s.seed}: {s.lowest_test} at {s.lowest:.2f} of the step-0 IQM "
+                    f"(floor {self.floor:.2f})"
+                )
+            if s.last <= 1.0:
+                found.append(f"seed {s.seed}: last test at {s.last:.2f} of the step-0 IQM")
+        return found
+
+    @property
+    def met(self) -> bool:
+        return not self.failures()
+
+
+def _margin_failures(margins: Mapping[str, float], what: str, digits: int) -> list[str]:
+    """``"<what> at 200k (by 31), 300k (no CI)"`` for the tests whose margin fails."""
+    if all(math.isnan(m) for m in margins.values()):
+        return [f"{what}: no CI at any test (one run on a side)"]
+    failed = [
+        f"{test} (no CI)" if math.isnan(margin) else f"{test} (by {-margin:.{digits}f})"
+        for test, margin in margins.items()
+        if not margin > 0
+    ]
+    return [f"{what} at {', '.join(failed)}"] if failed else []
+
+
+def check_interval_goal(
+    intervals: Intervals,
+    game: str,
+    method: str,
+    baselines: Sequence[str],
+    first: int = 100_000,
+    floor: float = 0.8,
+    min_seeds: int = 5,
+) -> IntervalGoalCheck:
+    """The goal's interval form for ``method`` on ``game`` against each of ``baselines``
+    (method labels), from the test at ``first`` steps on, read from ``intervals``
+    (:func:`~torchrl_saev.reporting.intervals.interval_estimates` over the method's runs
+    and the baselines')."""
+    scores = next((s for s in intervals.scores if (s.game, s.method) == (game, method)), None)
+    if scores is None:
+        raise ReportError(f"no {game} run of {method!r} among the runs")
+    step0 = intervals.estimate(game, method, "0")
+    if step0 is None:
+        raise ReportError(f"{method}, {game}: no step-0 test; the goal needs one")
+    tests = tuple(t for t, step in zip(scores.tests, scores.steps, strict=True) if step >= first)
+    if not tests:
+        raise ReportError(f"{method}, {game}: no test at or after {format_steps(first)} steps")
+    against = []
+    for baseline in baselines:
+        iqm_margin, improvement_margin = {}, {}
+        for test in tests:
+            mine = intervals.estimate(game, method, test)
+            theirs = intervals.estimate(game, baseline, test)
+            improvement = intervals.improvement(game, method, baseline, test)
+            if theirs is None or improvement is None:
+                raise ReportError(f"baseline {baseline!r} has no {game} test at {test}")
+            iqm_margin[test] = mine.ci_low - theirs.ci_high
+            improvement_margin[test] = improvement.ci_low - 0.5
+        n = max(e.n for e in intervals.estimates if (e.game, e.method) == (game, baseline))
+        against.append(Against(baseline, n, iqm_margin, improvement_margin))
+    seeds = []
+    columns = [scores.tests.index(t) for t in tests]
+    for seed, row in zip(scores.seeds, scores.values[:, columns].tolist(), strict=True):
+        mine = {t: v for t, v in zip(tests, row, strict=True) if not math.isnan(v)}
+        if mine:  # a seed still short of `first` has nothing to keep yet
+            lowest = min(mine, key=mine.__getitem__)
+            last = mine[next(reversed(mine))]
+            seeds.append(SeedKept(seed, lowest, mine[lowest] / step0.iqm, last / step0.iqm))
+    return IntervalGoalCheck(
+        game=game,
+        method=method,
+        n=len(scores.seeds),
+        step0=step0.iqm,
+        tests=tests,
+        against=tuple(against),
+        seeds=tuple(seeds),
+        floor=floor,
+        min_seeds=min_seeds,
+    )
+
+
+def interval_goal_table(checks: Sequence[IntervalGoalCheck]) -> list[str]:
+    """Markdown: one row per method and baseline (at how many tests each interval lies
+    above), one per seed of each method (its lowest and last test against its step-0 IQM),
+    then each method's verdict and where it fails."""
+
+    def above(margins: Mapping[str, float]) -> str:
+        return f"{sum(m > 0 for m in margins.values())} of {len(margins)}"
+
+    lines = [
+        markdown_row(
+            ["method", "game", "against", "seeds", "IQM CI above at", "P(improvement) CI > 0.5 at"]
+        ),
+        markdown_row(["---"] * 6),
+    ]
+    for c in checks:
+        for a in c.against:
+            span = f" tests ({c.tests[0]}-{c.tests[-1]})"
+            lines.append(
+                markdown_row(
+                    [
+                        c.method,
+                        c.game,
+                        a.baseline,
+                        f"{c.n} vs {a.n}",
+                        above(a.iqm_margin) + span,
+                        above(a.improvement_margin) + span,
+                    ]
+                )
+            )
+    lines += [
+        "",
+        markdown_row(
+            [
+                "method",
+                "game",
+                "seed",
+                "step-0 IQM",
+                "lowest test / step-0 IQM",
+                "last test / step-0 IQM",
+            ]
+        ),
+        markdown_row(["---"] * 6),
+    ]
+    for c in checks:
+        for s in c.seeds:
+            lines.append(
+                markdown_row(
+                    [
+                        c.method,
+                        c.game,
+                        s.seed,
+                        f"{c.step0:.1f}",
+                        f"{s.lowest:.2f} at {s.lowest_test} (floor {c.floor:.2f})",
+                        f"{s.last:.2f}",
+                    ]
+                )
+            )
+    lines.append("")
+    for c in checks:
+        verdict = "met" if c.met else "missed: " + "; ".join(c.failures())
+        lines.append(f"- {c.method}, {c.game}: {verdict}")
+    return lines
+
+
+def interval_goals(
+    runs: Sequence[Path],
+    baselines: Sequence[Path],
+    reps: int | None = None,
+    seed: int | None = None,
+    first: int = 100_000,
+    floor: float = 0.8,
+    min_seeds: int = 5,
+) -> list[IntervalGoalCheck]:
+    """The goal's interval form for each method of the runs under ``runs`` against each
+    method of those under ``baselines``, on each game."""
+    from torchrl_saev.reporting import intervals  # rliable: the `report` extra
+
+    mine = find_runs(runs)
+    theirs = find_runs(baselines)
+    labels = list(dict.fromkeys(r.method for r in theirs))
+    found = intervals.interval_estimates(
+        [*mine, *theirs],
+        reps=intervals.DEFAULT_REPS if reps is None else reps,
+        seed=intervals.DEFAULT_SEED if seed is None else seed,
+        baselines=labels,
+    )
+    methods = dict.fromkeys((r.game, r.method) for r in mine if r.method not in labels)
+    checks = []
+    for game, method in methods:
+        against = list(dict.fromkeys(r.method for r in theirs if r.game == game))
+        checks.append(check_interval_goal(found, game, method, against, first, floor, min_seeds))
+    return checks
+
+
 def main(argv: Sequence[str] | None = None) -> int:
     parser = argparse.ArgumentParser(prog="python -m torchrl_saev.reporting.head_start_goal")
     parser.add_argument("runs", nargs="+", type=Path, help="collected runs to check")
@@ -184,10 +426,32 @@ def main(argv: Sequence[str] | None = None) -> int:
         action="store_true",
         help="check each method's mean over its seeds against each baseline's mean",
     )
+    parser.add_argument(
+        "--intervals",
+        action="store_true",
+        help="instead: the interval form (IQM and probability-of-improvement CIs over seeds)",
+    )
+    parser.add_argument("--reps", type=int, default=None, help="with --intervals: replications")
+    parser.add_argument("--seed", type=int, default=None, help="with --intervals: its seed")
+    parser.add_argument(
+        "--min-seeds", type=int, default=5, help="with --intervals: seeds the goal asks for"
+    )
     parser.add_argument("-v", "--verbose", action="store_true", help="tracebacks on errors")
     args = parser.parse_args(argv)
 
     def work() -> int:
+        if args.intervals:
+            checks = interval_goals(
+                args.runs,
+                args.baselines,
+                args.reps,
+                args.seed,
+                args.first,
+                args.floor,
+                args.min_seeds,
+            )
+            print("\n".join(interval_goal_table(checks)))
+            return 0
         read = seed_means if args.seed_means else curves
         baselines = read([PublishedRun(p) for p in args.baselines])
         runs = read([PublishedRun(p) for p in args.runs])
