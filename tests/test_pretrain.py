@@ -15,6 +15,7 @@ from hydra import compose, initialize_config_dir
 from omegaconf import open_dict
 
 from torchrl_saev.artefacts.checkpoint import CheckpointError, load_checkpoint, save_checkpoint
+from torchrl_saev.artefacts.checkpoint_digest import DIGEST_KEY, content_digest, save_with_digest
 from torchrl_saev.data import AtariHumanDemos
 from torchrl_saev.functional import paper_value_transform
 from torchrl_saev.models import make_a3c_modules
@@ -106,9 +107,12 @@ def test_run_pretraining_checkpoints_caches_and_transfers(tmp_path, monkeypatch)
     assert state["pretrain"]["value_trained"] and state["pretrain"]["policy_trained"]
     assert state["config"]["pretrain"]["name"] == "sl_v_ae"
     assert set(state["decoder"]) >= {"fc.weight", "deconv3.bias"}
-    # the run's own checkpoint keeps what resuming needs
+    # the run's own checkpoint keeps what resuming needs; both carry their content's digest
     last = load_checkpoint(tmp_path / "run" / "pretrain" / "last.pt")
     assert last["optimizer"]["state"] and last["update"] == 4
+    for saved in (state, last):
+        assert saved[DIGEST_KEY] == content_digest(saved)
+    assert state[DIGEST_KEY] != last[DIGEST_KEY]  # the cache keeps less
     scalars = tmp_path / "run" / "logs" / "pretrain" / "scalars"
     logged = (scalars / "train" / "loss_reconstruction.csv").read_text().split()
     assert len(logged) == 2
@@ -298,6 +302,13 @@ def _truncated(path, cfg):
     path.write_bytes(path.read_bytes()[:1000])
 
 
+def _edited(path, cfg):
+    save_with_digest(fake_cache(cfg), path)
+    state = load_checkpoint(path)
+    state["network"]["fc2.bias"][0] += 1.0
+    save_checkpoint(state, path)  # with the digest of the content before the edit
+
+
 def _garbage(path, cfg):
     path.write_bytes(b"not a checkpoint at all")
 
@@ -321,6 +332,7 @@ def _other_shapes(path, cfg):
 BAD_CACHE = {
     "truncated": (_truncated, "cannot be read"),
     "garbage": (_garbage, "cannot be read"),
+    "edited": (_edited, r"records the content sha256 [0-9a-f]{16}\.\.\., its content hashes to"),
     "foreign key": (_foreign_key, r"is another configuration's \(seed: 99 != 0\)"),
     "no network": (_no_network, "has no 'network' weights"),
     "other game": (_other_game, "was pre-trained on 'Pong', not 'MsPacman'"),

@@ -14,6 +14,7 @@ import yaml
 from hydra import compose, initialize_config_dir
 
 from torchrl_saev.artefacts.checkpoint import CheckpointError, load_checkpoint, save_checkpoint
+from torchrl_saev.artefacts.checkpoint_digest import DIGEST_KEY, content_digest, save_with_digest
 from torchrl_saev.artefacts.provenance import record_network, record_start
 from torchrl_saev.artefacts.run_dir import RunDir
 from torchrl_saev.cli.checkpoint_network import checkpoint_file, load_checkpoint_network
@@ -67,7 +68,7 @@ def finished_pretraining(run_dir: Path, *, update: int = 50, space: ReturnSpace 
         "wall_time": 123.4,
         "history": {"train": {}},
     }
-    save_checkpoint(state, RunDir(run_dir).pretrain_checkpoint)
+    save_with_digest(state, RunDir(run_dir).pretrain_checkpoint)
     return state
 
 
@@ -87,13 +88,16 @@ def test_a_published_network_is_the_network_alone_with_its_manifest_entry(folder
     pub, source = folder
     file = pub / "Pong_sl_v_ae_s0.pt"
     stored = load_checkpoint(file)
-    assert set(stored) == set(published.KEPT)  # no decoder, optimizer, RNG, history
+    # no decoder, optimizer, RNG, history; the digest of what it keeps
+    assert set(stored) == {*published.KEPT, DIGEST_KEY}
+    assert stored[DIGEST_KEY] == content_digest({k: source[k] for k in published.KEPT})
     assert stored["network"].keys() == source["network"].keys()
     for name, tensor in source["network"].items():
         assert torch.equal(stored["network"][name], tensor), name
     entry = yaml.safe_load((pub / "manifest.yaml").read_text())["Pong_sl_v_ae_s0"]
     assert entry["sha256"] == hashlib.sha256(file.read_bytes()).hexdigest()
     assert entry["size_bytes"] == file.stat().st_size
+    assert entry[DIGEST_KEY] == stored[DIGEST_KEY]
     # the cache file name's digest of the same key
     assert (
         entry["cache_key"]

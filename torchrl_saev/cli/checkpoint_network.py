@@ -5,7 +5,9 @@ A training checkpoint (``<run>/checkpoints/last.pt``), a pre-training one
 published network, by file or short name, e.g. ``MsPacman_sl_v_ae_s0``) or a run
 directory (its training checkpoint, else its pre-training one) give the same thing: the
 paper's network with the checkpoint's weights, and the env settings it was trained
-with, so that ``play`` and ``inspect`` show the policy as it was trained.
+with, so that ``play`` and ``inspect`` show the policy as it was trained. A file that
+carries the digest of its content is checked against it
+(:mod:`~torchrl_saev.artefacts.checkpoint_digest`), wherever it sits.
 """
 
 from __future__ import annotations
@@ -17,7 +19,8 @@ from pathlib import Path
 from typing import Any
 
 import torchrl_saev.pretraining.published as published
-from torchrl_saev.artefacts.checkpoint import CheckpointError, load_checkpoint
+from torchrl_saev.artefacts.checkpoint import CheckpointError
+from torchrl_saev.artefacts.checkpoint_digest import read_verified
 from torchrl_saev.artefacts.run_dir import RunDir
 from torchrl_saev.envs.atari import AtariFrames
 from torchrl_saev.envs.games import resolve_game
@@ -90,11 +93,13 @@ def load_checkpoint_network(path: str | os.PathLike) -> CheckpointNetwork:
     """The network of the checkpoint (or run directory) at ``path``.
 
     Raises:
-        CheckpointError: no checkpoint there, an unreadable file, or weights that do not
-            fit the paper's network; the message names the file.
+        CheckpointError: no checkpoint there, an unreadable file, content that is not
+            the one its digest records, or weights that do not fit the paper's network;
+            the message names the file.
     """
     file = checkpoint_file(path)
-    checkpoint = load_checkpoint(file)
+    # checkpoint_file checked the sha256 of a file its manifest lists
+    checkpoint = read_verified(file, vouched=published.listing(file) is not None)
     state = checkpoint.get("network")
     if not isinstance(state, Mapping) or "fc2.weight" not in state:
         raise CheckpointError(

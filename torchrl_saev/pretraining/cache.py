@@ -2,10 +2,11 @@
 
 A pre-training is stored as ``<cache_dir>/<game>_<name>_<hash>.pt``, the hash that of
 :meth:`PretrainJob.key` (every setting that decides the weights), so every run with the
-same pre-training configuration reuses it. A cache file is checked before use and
-pre-trained again when it is torn, another configuration's or of other shapes; jobs
-sharing the cache claim an entry first (:mod:`~torchrl_saev.pretraining.claim`), so it is
-pre-trained once.
+same pre-training configuration reuses it. It carries the digest of its content
+(:mod:`~torchrl_saev.artefacts.checkpoint_digest`). A cache file is checked before use
+and pre-trained again when it is torn or changed, another configuration's or of other
+shapes; jobs sharing the cache claim an entry first
+(:mod:`~torchrl_saev.pretraining.claim`), so it is pre-trained once.
 """
 
 from __future__ import annotations
@@ -20,11 +21,11 @@ from typing import Any
 import torch
 
 import torchrl_saev.pretraining.published as published
-from torchrl_saev.artefacts.checkpoint import (
-    CheckpointError,
-    load_checkpoint,
-    read_failure,
-    save_checkpoint,
+from torchrl_saev.artefacts.checkpoint import CheckpointError, load_checkpoint, read_failure
+from torchrl_saev.artefacts.checkpoint_digest import (
+    check_digest,
+    read_verified,
+    save_with_digest,
 )
 from torchrl_saev.envs.games import minimal_action_set
 from torchrl_saev.models import make_a3c_modules
@@ -86,15 +87,17 @@ def _space_problem(state: Mapping[str, Any], space: ReturnSpace) -> str | None:
     return None
 
 
-def _read(path: Path) -> dict | str:
-    """The checkpoint at ``path``, or why it is none."""
+def _read(path: Path, *, vouched: bool = False) -> dict | str:
+    """The checkpoint at ``path``, or why it is none: it does not load, or its content is
+    not the one its digest records (``vouched``: its manifest's sha256 matched, see
+    :func:`~torchrl_saev.artefacts.checkpoint_digest.check_digest`)."""
     try:
         state = load_checkpoint(path)
     except CheckpointError as err:
         return f"cannot be read as a checkpoint ({read_failure(err.__cause__ or err)})"
     if not isinstance(state, dict):
         return f"holds a {type(state).__name__}, not a checkpoint dict"
-    return state
+    return check_digest(state, path, vouched=vouched) or state
 
 
 def _state_problem(state: dict, game: str, input_size: int, frame_stack: int) -> str | None:
@@ -115,12 +118,13 @@ def given_checkpoint_problem(
     """Why the file ``path`` cannot start a run of ``game`` whose learner uses the return
     space ``space``, or None: a published network whose sha256 is not its manifest's
     (:func:`~torchrl_saev.pretraining.published.digest_problem`), a file that does not
-    load, another game's, layers of other shapes than the network for ``input_size`` and
-    ``frame_stack``, or a value head trained on another return space."""
+    load or whose content is not the one its digest records, another game's, layers of
+    other shapes than the network for ``input_size`` and ``frame_stack``, or a value head
+    trained on another return space."""
     problem = published.digest_problem(path)
     if problem is not None:
         return problem
-    state = _read(path)
+    state = _read(path, vouched=published.listing(path) is not None)
     if isinstance(state, str):
         return state
     return _state_problem(state, game, input_size, frame_stack) or _space_problem(state, space)
@@ -129,10 +133,11 @@ def given_checkpoint_problem(
 def checkpoint_problem(path: Path, job: PretrainJob, *, check_key: bool) -> str | None:
     """Why the pre-training checkpoint at ``path`` cannot be used for ``job``, or None.
 
-    With ``check_key`` (a cache file) it must load, be of ``job``'s configuration (its
-    stored ``"key"`` is :meth:`PretrainJob.key`) and game, and hold a ``"network"`` of
-    ``job``'s shapes. Without it (a user's ``pretrain.checkpoint``, which may come from
-    any pre-training): :func:`given_checkpoint_problem`.
+    With ``check_key`` (a cache file) it must load, hold the content its digest records,
+    be of ``job``'s configuration (its stored ``"key"`` is :meth:`PretrainJob.key`) and
+    game, and hold a ``"network"`` of ``job``'s shapes. Without it (a user's
+    ``pretrain.checkpoint``, which may come from any pre-training):
+    :func:`given_checkpoint_problem`.
     """
     if not check_key:
         return given_checkpoint_problem(
@@ -174,14 +179,14 @@ def run_pretraining(job: PretrainJob) -> Path:
             if problem is None:
                 log.info("reusing the cached pre-training %s", cached)
                 return cached
-            # save_checkpoint below replaces it atomically: it stays until a good one exists
+            # save_with_digest below replaces it atomically: it stays until a good one exists
             warnings.warn(
                 f"pre-training cache {cached} {problem}; pre-training again", stacklevel=3
             )
-        final = load_checkpoint(pretrain(job))
+        final = read_verified(pretrain(job))
         # the cache keeps what transfer needs, not the optimizer, RNG and logger of this run
         for key in ("optimizer", "rng", "logger"):
             final.pop(key)
-        save_checkpoint(final, cached)
+        save_with_digest(final, cached)
     log.info("pre-trained checkpoint cached at %s", cached)
     return cached

@@ -26,12 +26,8 @@ from torchrl.record.loggers import Logger
 from tqdm import tqdm
 
 from torchrl_saev import loggers
-from torchrl_saev.artefacts.checkpoint import (
-    load_checkpoint,
-    restore_rng,
-    rng_state,
-    save_checkpoint,
-)
+from torchrl_saev.artefacts.checkpoint import load_checkpoint, restore_rng, rng_state
+from torchrl_saev.artefacts.checkpoint_digest import save_with_digest
 from torchrl_saev.models import A3CModules, make_a3c_modules
 from torchrl_saev.models.decoder import make_decoder
 from torchrl_saev.models.precision import precision_autocast
@@ -131,7 +127,9 @@ def checkpoint_state(
     logger: Logger | None,
     wall_time: float = 0.0,
 ) -> dict[str, Any]:
-    """What ``last.pt`` holds; ``wall_time``: seconds of pre-training so far, over resumes."""
+    """What ``last.pt`` holds (saved with the digest of its content,
+    :func:`~torchrl_saev.artefacts.checkpoint_digest.save_with_digest`); ``wall_time``:
+    seconds of pre-training so far, over resumes."""
     return {
         "network": trainer.modules.network.state_dict(),
         "decoder": None if trainer.decoder is None else trainer.decoder.module.state_dict(),
@@ -269,7 +267,7 @@ def pretrain(job: PretrainJob) -> Path:
             wall = wall_offset + time.time() - started
             state = checkpoint_state(job, trainer, update, data.num_actions, logger, wall)
             state["history"] = history.state_dict()
-            save_checkpoint(state, job.progress_path)
+            save_with_digest(state, job.progress_path)
             plot_pretraining(history, job.curves_path, title=f"pre-training {p.label or p.name}")
     bar.close()
     if logger is not None:

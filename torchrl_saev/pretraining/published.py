@@ -12,7 +12,12 @@ package ``$TORCHRL_SAEV_PRETRAINED`` names a copy of that folder.
 ``pretrain.checkpoint=``, ``play`` and ``inspect`` take a short name or a file. A file
 that a manifest lists is refused when its sha256 is not the listed one
 (:func:`digest_problem`): a torn download or a changed copy would otherwise start a run
-that the page says started from the published network.
+that the page says started from the published network. The file itself carries the
+digest of its content too (:mod:`~torchrl_saev.artefacts.checkpoint_digest`), listed as
+``content_sha256``, so a copy outside the folder is checked wherever it sits. An entry's
+``sha256_before_digest`` is the sha256 of its file as first published, without the
+digest: the one that the ``provenance.yaml`` of a run started from that file records.
+Its content, and so its ``content_sha256``, is the same.
 """
 
 from __future__ import annotations
@@ -25,12 +30,8 @@ from typing import Any
 
 import yaml
 
-from torchrl_saev.artefacts.checkpoint import (
-    CheckpointError,
-    atomic_write,
-    load_checkpoint,
-    save_checkpoint,
-)
+from torchrl_saev.artefacts.checkpoint import CheckpointError, atomic_write
+from torchrl_saev.artefacts.checkpoint_digest import DIGEST_KEY, read_verified, save_with_digest
 from torchrl_saev.pretraining.config import key_digest
 
 MANIFEST = "manifest.yaml"
@@ -164,8 +165,9 @@ def _finished(state: Mapping[str, Any], source: Path) -> None:
 def publish(
     source: str | os.PathLike, into: str | os.PathLike, name: str, made: Mapping[str, Any]
 ) -> dict[str, Any]:
-    """Writes the network of the finished pre-training checkpoint ``source`` to
-    ``<into>/<name>.pt`` and lists it in ``<into>/manifest.yaml`` as ``name``.
+    """Writes the network of the finished pre-training checkpoint ``source`` (its digest
+    checked) to ``<into>/<name>.pt`` with the digest of its content, and lists it in
+    ``<into>/manifest.yaml`` as ``name``.
 
     Args:
         source: a pre-training's ``last.pt`` or cache entry.
@@ -178,11 +180,11 @@ def publish(
         The manifest entry.
     """
     source = Path(source)
-    state = load_checkpoint(source)
+    state = read_verified(source)
     _finished(state, source)
     into = Path(into)
     file = into / f"{name}.pt"
-    save_checkpoint({k: state[k] for k in KEPT if k in state}, file)
+    digest = save_with_digest({k: state[k] for k in KEPT if k in state}, file)
     entry = {
         "file": file.name,
         "game": state["game"],
@@ -195,6 +197,7 @@ def publish(
         **made,
         "size_bytes": file.stat().st_size,
         "sha256": sha256_file(file),
+        DIGEST_KEY: digest,
     }
     update_entry(into, name, entry)
     return entry

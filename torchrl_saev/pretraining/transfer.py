@@ -28,7 +28,7 @@ from typing import Any
 
 import torch
 
-from torchrl_saev.artefacts.checkpoint import load_checkpoint
+from torchrl_saev.artefacts.checkpoint_digest import read_verified
 from torchrl_saev.models import TRUNK_LAYERS, A3CModules, A3CNetwork
 from torchrl_saev.return_space import ReturnSpace
 
@@ -162,7 +162,9 @@ def load_pretrained(
         modules: the learner's :class:`~torchrl_saev.models.A3CModules` or
             :class:`~torchrl_saev.models.A3CNetwork`; copied into in place.
         checkpoint: a path to a checkpoint written by
-            :func:`torchrl_saev.pretrain.run_pretraining`, or that checkpoint loaded.
+            :func:`torchrl_saev.pretrain.run_pretraining` (its digest checked,
+            :func:`~torchrl_saev.artefacts.checkpoint_digest.read_verified`), or that
+            checkpoint loaded.
         mode: ``"all"`` or ``"no_fc"`` (see the module docstring).
         normalize: rescale fc2 after copying it (:func:`normalize_fc2`): ``"auto"``
             when the value head was not pre-trained (the authors' rule), or ``True`` /
@@ -174,6 +176,8 @@ def load_pretrained(
         The names of the layers copied, e.g. ``["conv1", "conv2", "conv3", "fc1"]``.
 
     Raises:
+        CheckpointError: the file ``checkpoint`` cannot be read or its content is not the
+            one its digest records.
         TransferError: a layer of the checkpoint is missing or has another shape
             than the network's (another game's number of actions, another input
             size or another network), naming the layer and both shapes; or a value
@@ -194,7 +198,7 @@ def load_pretrained(
     if not isinstance(network, A3CNetwork):
         raise TypeError(f"load_pretrained expects A3CModules or A3CNetwork, got {type(modules)}")
     if not isinstance(checkpoint, Mapping):
-        checkpoint = load_checkpoint(checkpoint)
+        checkpoint = read_verified(checkpoint)
     source = _network_state(checkpoint)
     _check_input(network, checkpoint)
     if return_space is not None:
