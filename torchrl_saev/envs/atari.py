@@ -36,8 +36,7 @@ from torchrl.data import Categorical, Unbounded
 from torchrl.envs import EnvBase, GymWrapper, default_info_dict_reader
 
 from torchrl_saev.envs.frames import observe, resize_to_input
-from torchrl_saev.envs.games import gym_id, minimal_action_set, resolve_game
-from torchrl_saev.quiet import hide_ale_banner
+from torchrl_saev.envs.games import make_game_env, minimal_action_set, resolve_game
 
 ACTION_REPEAT = 4
 NOOP = ale_py.Action.NOOP.value
@@ -223,9 +222,8 @@ def make_gym_atari_env(
     """The plain gymnasium env (no TorchRL) behind :func:`make_atari_env`, made without
     ALE's banner unless verbose (:mod:`torchrl_saev.quiet`)."""
     game = resolve_game(game)
-    hide_ale_banner()  # here: every process that makes an env (the spawned actors too) runs it
-    env = gym.make(
-        gym_id(game),
+    env = make_game_env(
+        game,
         frameskip=1,
         repeat_action_probability=0.0,
         full_action_space=False,

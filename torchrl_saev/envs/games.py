@@ -9,6 +9,8 @@ import re
 import ale_py
 import gymnasium as gym
 
+from torchrl_saev.quiet import hide_ale_banner
+
 gym.register_envs(ale_py)
 
 
@@ -48,10 +50,18 @@ def gym_id(game: str) -> str:
     return f"{resolve_game(game)}NoFrameskip-v4"
 
 
+def make_game_env(game: str, **kwargs) -> gym.Env:
+    """``gym.make`` of the game's :func:`gym_id`, without ALE's banner unless verbose
+    (:mod:`torchrl_saev.quiet`): every process that makes an ALE, the spawned actors too,
+    comes through here."""
+    hide_ale_banner()
+    return gym.make(gym_id(game), **kwargs)
+
+
 @functools.cache
 def minimal_action_set(game: str) -> tuple[int, ...]:
     """ALE action ids of the game's minimal action set, in the order env actions index it."""
-    env = gym.make(gym_id(game))
+    env = make_game_env(game)
     try:
         return tuple(a.value for a in env.unwrapped.ale.getMinimalActionSet())
     finally:
@@ -61,7 +71,7 @@ def minimal_action_set(game: str) -> tuple[int, ...]:
 @functools.cache
 def action_meanings(game: str) -> tuple[str, ...]:
     """Names of the minimal action set (``"NOOP"``, ``"FIRE"``, ``"UPRIGHT"`` ...)."""
-    env = gym.make(gym_id(game))
+    env = make_game_env(game)
     try:
         return tuple(env.unwrapped.get_action_meanings())
     finally:

@@ -16,7 +16,7 @@ import gymnasium as gym
 import numpy as np
 import pygame
 
-from torchrl_saev.envs.games import gym_id, resolve_game
+from torchrl_saev.envs.games import make_game_env, resolve_game
 from torchrl_saev.recording.keymap import Keymap
 from torchrl_saev.recording.keys import KeyboardKeys, KeySource
 from torchrl_saev.recording.states import EpisodeMemory, RecordedEpisode
@@ -102,7 +102,7 @@ class RecordingSession:
         pygame.display.set_caption(f"torchrl_saev record: {self.game}")
         self._font = pygame.font.Font(None, 10 * self.scale)
         self._clock = pygame.time.Clock()
-        self._env = gym.make(gym_id(self.game))
+        self._env = make_game_env(self.game)
         return self
 
     def __exit__(self, *exc) -> None:
