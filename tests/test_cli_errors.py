@@ -100,6 +100,19 @@ def test_each_command_reports_the_librarys_errors_in_one_line(case, tmp_path):
     assert_one_line(command(module, *args, cwd=tmp_path, env=env), module, *fragments)
 
 
+@pytest.mark.parametrize(("module", "prefix"), [("report", "report"), ("reporting.pages", "pages")])
+def test_the_interval_statistics_without_rliable_name_the_missing_extra(module, prefix, tmp_path):
+    """rliable hidden by a package of its name that cannot be imported, as when the
+    `report` extra is not installed."""
+    fake = tmp_path / "without_report_extra" / "rliable"
+    fake.mkdir(parents=True)
+    (fake / "__init__.py").write_text("raise ImportError(\"No module named 'rliable'\")\n")
+    path = os.pathsep.join(filter(None, [str(fake.parent), os.environ.get("PYTHONPATH")]))
+    args = ["--intervals", str(tmp_path)] if module == "report" else [str(tmp_path)]
+    proc = command(module, *args, cwd=tmp_path, env={"PYTHONPATH": path})
+    assert_one_line(proc, prefix, "rliable", "pip install 'torchrl_saev[report]'")
+
+
 @pytest.mark.parametrize("how", ["env", "flag"])
 def test_the_traceback_is_still_there_when_asked_for(how, tmp_path):
     env = {"HYDRA_FULL_ERROR": "1"} if how == "env" else {}

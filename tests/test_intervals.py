@@ -248,6 +248,7 @@ def test_the_command_regenerates_the_tables_and_figures_from_committed_runs(tmp_
         "probability_of_improvement.csv",
         "intervals.md",
         "iqm_curves.png",
+        "iqm_MsPacman.png",
         "fig2_pretrain_all_iqm.png",
         "iqm_intervals.png",
         "probability_of_improvement.png",

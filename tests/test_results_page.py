@@ -13,7 +13,16 @@ import pytest
 import yaml
 
 from torchrl_saev.artefacts.run_dir import RunDir
-from torchrl_saev.reporting.pages import BLOCK, PAGES, choices_table, main, regenerate, render
+from torchrl_saev.reporting.interval_report import TABLES
+from torchrl_saev.reporting.pages import (
+    BLOCK,
+    PAGES,
+    PageData,
+    choices_table,
+    main,
+    regenerate,
+    render,
+)
 from torchrl_saev.reporting.results_page import collect_run, run_summary, tables
 from torchrl_saev.reporting.runs import ReportError
 
@@ -65,8 +74,16 @@ def test_every_score_on_the_runs_page_is_the_cited_scores_csv():
     assert checked > 0
 
 
-def test_regenerating_the_pages_from_the_committed_runs_changes_nothing():
-    assert regenerate(ROOT, RESULTS, write=False) == []
+@pytest.fixture(scope="module")
+def data() -> PageData:
+    """The committed runs and their interval estimates, bootstrapped once for the module."""
+    return PageData(RESULTS)
+
+
+def test_regenerating_the_pages_from_the_committed_runs_changes_nothing(data):
+    """The stats tables (stats.csv, probability_of_improvement.csv, intervals.md) and every
+    generated block; the figures are not drawn."""
+    assert regenerate(ROOT, data, write=False) == []
 
 
 def generated(text: str, name: str) -> list[str]:
@@ -81,12 +98,23 @@ def first_screen() -> list[str]:
     return lines[: lines.index("## Two commands")]
 
 
-def test_the_readme_first_screen_is_short_and_its_numbers_are_the_generated_ones():
+def test_the_readme_first_screen_is_short_and_its_numbers_are_the_generated_ones(data):
     screen = first_screen()
     assert len(screen) <= 35
     assert "docs/results.md" in "\n".join(screen[:25])
     assert "benchmarks/README.md" in "\n".join(screen)
-    assert generated("\n".join(screen) + "\n", "choices") == choices_table(RESULTS)
+    choices = generated("\n".join(screen) + "\n", "choices")
+    assert choices == choices_table(data)
+    # the baseline's row quotes stats.csv's IQM and CI at 100k and 1M, and its n
+    with open(RESULTS / "stats" / "stats.csv", newline="") as f:
+        stats = {(r["game"], r["method"], r["step"]): r for r in csv.DictReader(f)}
+    row = next(line for line in choices if line.startswith("| `+method=baseline` |"))
+    cells = [c.strip() for c in row.strip("|").split("|")]
+    for cell, step in zip(cells[2:4], ("100k", "1M"), strict=True):
+        s = stats["MsPacman", "A3CTB+SIL", step]
+        iqm, low, high = (float(s[k]) for k in ("iqm", "ci_low", "ci_high"))
+        assert cell == f"{iqm:,.0f} [{low:,.0f}, {high:,.0f}]"
+    assert cells[4] == s["n"]
 
 
 @pytest.mark.parametrize(
@@ -164,11 +192,11 @@ def test_a_block_is_drawn_again_between_its_markers(run, tmp_path):
     into = tmp_path / "published"
     collect_run(run, into)
     page = "before\n<!-- generated: runs -->\nstale\n<!-- end: runs -->\nafter\n"
-    drawn = render(page, into)
+    drawn = render(page, PageData(into))
     assert drawn == f"before\n<!-- generated: runs -->\n{tables(into)}\n<!-- end: runs -->\nafter\n"
-    assert render(drawn, into) == drawn
+    assert render(drawn, PageData(into)) == drawn
     with pytest.raises(ReportError, match="notes.md: unknown generated block 'scores'"):
-        render("<!-- generated: scores -->\n<!-- end: scores -->", into, "notes.md")
+        render("<!-- generated: scores -->\n<!-- end: scores -->", PageData(into), "notes.md")
 
 
 def test_pages_check_says_a_stale_page_and_pages_rewrites_it(run, tmp_path, capsys):
@@ -183,7 +211,10 @@ def test_pages_check_says_a_stale_page_and_pages_rewrites_it(run, tmp_path, caps
     args = [str(into), "--root", str(root)]
     assert main([*args, "--check"]) == 1
     assert stale.read_text() == "<!-- generated: runs -->\n<!-- end: runs -->\n"
-    assert capsys.readouterr().out == f"{stale}: not today\n"
+    stats = [into / "stats" / name for name in TABLES]
+    assert capsys.readouterr().out == "".join(f"{p}: not today\n" for p in [*stats, stale])
+    assert not (into / "stats").exists()
     assert main(args) == 0
     assert tables(into) in stale.read_text()
+    assert (into / "stats" / "iqm_Pong.png").is_file()  # the figures are drawn too
     assert main([*args, "--check"]) == 0

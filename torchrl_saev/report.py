@@ -8,20 +8,16 @@ line per method: mean over seeds, band of one std; one panel per game) into ``cu
 CSV training log), ``.svg`` too with ``--svg``, and writes ``results.md`` comparing the
 methods at equal step budgets.
 
-``--intervals`` writes instead the interval estimates over seeds
-(:mod:`torchrl_saev.reporting.intervals`, with rliable: ``pip install
+``--intervals`` writes instead the interval estimates over seeds and their figures
+(:mod:`torchrl_saev.reporting.interval_report`, with rliable: ``pip install
 'torchrl_saev[report]'``): ``stats.csv`` (each method's IQM over seeds at each test and
 over its runs' means of the tests 100k-1M, with 95% stratified bootstrap CIs),
 ``probability_of_improvement.csv`` (each method over each baseline), ``intervals.md``
-(both as markdown tables) and their figures: ``iqm_curves.png`` (and the paper's figures
-whose methods are present, ``<figure>_iqm.png``), ``iqm_intervals.png``,
-``probability_of_improvement.png`` and ``performance_profile.png`` (at the last test).
-The bootstrap is seeded (``--seed``, ``--reps``): the same runs give the same numbers to
-the digit. The page's are made by
-
-    python -m torchrl_saev.report --intervals docs/results/runs \
-        docs/results/head_start/runs/MsPacman_sl_v_code_all_kl_decay_500k_s? \
-        --out docs/results/stats
+(both as markdown tables), the IQM curves with CI bands, the probability of improvement,
+the intervals and the performance profile at the last test. The bootstrap is seeded
+(``--seed``, ``--reps``): the same runs give the same numbers to the digit. The published
+runs' report (``docs/results/stats``) is written with the pages' tables by
+``python -m torchrl_saev.reporting.pages docs/results``.
 
 ``--status`` lists where each job of a sweep stands instead
 (:mod:`torchrl_saev.reporting.status`).
@@ -34,11 +30,11 @@ import sys
 from collections.abc import Sequence
 from dataclasses import dataclass
 from pathlib import Path
+from typing import TYPE_CHECKING
 
 from torchrl_saev.artefacts.run_dir import RunDir
 from torchrl_saev.cli.errors import run_command
 from torchrl_saev.reporting import (
-    PAPER_FIGURES,
     ReportError,
     compute_curves,
     find_runs,
@@ -51,6 +47,9 @@ from torchrl_saev.reporting import (
 from torchrl_saev.reporting.runs import testing_protocol
 from torchrl_saev.reporting.status import format_status, sweep_status
 from torchrl_saev.reporting.training_log import plot_training_log
+
+if TYPE_CHECKING:  # rliable, which the interval report needs, is the `report` extra
+    from torchrl_saev.reporting.interval_report import IntervalOutputs
 
 _SUFFIXES = {"k": 1e3, "m": 1e6, "g": 1e9}
 
@@ -111,12 +110,6 @@ def build_report(
     return ReportOutputs(figures=figures, table=table, skipped=skipped)
 
 
-@dataclass(frozen=True)
-class IntervalOutputs:
-    tables: list[Path]  # stats.csv, probability_of_improvement.csv, intervals.md
-    figures: list[Path]
-
-
 def build_interval_report(
     paths: Sequence[str | Path],
     out: str | Path,
@@ -125,12 +118,11 @@ def build_interval_report(
     svg: bool = False,
 ) -> IntervalOutputs:
     """Writes the interval estimates of the runs under ``paths`` and their figures into
-    ``out`` (see the module's doc); ``reps`` and ``seed`` default to rliable's 50,000
-    replications and seed 0 (:mod:`~torchrl_saev.reporting.intervals`)."""
+    ``out`` (:mod:`~torchrl_saev.reporting.interval_report`); ``reps`` and ``seed`` default
+    to rliable's 50,000 replications and seed 0 (:mod:`~torchrl_saev.reporting.intervals`)."""
     # rliable is the `report` extra: the rest of the command works without it
-    from torchrl_saev.reporting import interval_figures as figures
     from torchrl_saev.reporting import intervals
-    from torchrl_saev.reporting.intervals import BASELINES
+    from torchrl_saev.reporting.interval_report import write_interval_report
 
     runs = [r for r in find_runs(paths) if r.has_data]
     reps = intervals.DEFAULT_REPS if reps is None else reps
@@ -138,43 +130,8 @@ def build_interval_report(
         raise ReportError(f"--reps must be a whole number >= 1, got {reps}")
     seed = intervals.DEFAULT_SEED if seed is None else seed
     found = intervals.interval_estimates(runs, reps=reps, seed=seed)
-    out = Path(out)
-    out.mkdir(parents=True, exist_ok=True)
-    markdown = out / "intervals.md"
-    markdown.write_text(
-        "\n".join(
-            [
-                f"IQM [95% CI] over seeds ({reps:,} bootstrap replications, seed {seed})",
-                "",
-                *intervals.estimate_table(found),
-                "",
-                "Probability of improvement [95% CI]",
-                "",
-                *intervals.improvement_table(found),
-            ]
-        )
-        + "\n"
-    )
-    tables = [
-        intervals.write_estimates(found.estimates, out / "stats.csv"),
-        intervals.write_improvements(found.improvements, out / "probability_of_improvement.csv"),
-        markdown,
-    ]
     note = testing_protocol(r.path for r in runs)
-    paths_out = save_figure(figures.plot_iqm_curves(found, note=note), out, "iqm_curves", svg)
-    for name, (title, methods) in PAPER_FIGURES.items():
-        # as report's figures: drawn when a method beside the shared baseline is present
-        if any(s.method in methods and s.method not in BASELINES for s in found.scores):
-            fig = figures.plot_iqm_curves(found, methods, title=title, note=note)
-            paths_out += save_figure(fig, out, f"{name}_iqm", svg)
-    last = found.last_test()
-    paths_out += save_figure(figures.plot_iqm_intervals(found, (last,)), out, "iqm_intervals", svg)
-    if found.improvements:
-        fig = figures.plot_improvement(found, (last,))
-        paths_out += save_figure(fig, out, "probability_of_improvement", svg)
-    profiles = intervals.performance_profiles(found.scores, last, seed=seed)
-    paths_out += save_figure(figures.plot_profiles(profiles), out, "performance_profile", svg)
-    return IntervalOutputs(tables=tables, figures=paths_out)
+    return write_interval_report(found, Path(out), note, reps, seed, svg)
 
 
 def _parser() -> argparse.ArgumentParser:

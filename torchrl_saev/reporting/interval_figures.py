@@ -42,10 +42,16 @@ def plot_iqm_curves(
     methods: Sequence[str] | None = None,
     title: str | None = None,
     note: str | None = None,
+    games: Sequence[str] | None = None,
 ) -> Figure:
-    """IQM over seeds against training steps with its 95% CI band, one panel per game,
-    for ``methods`` (every method when ``None``); ``note`` goes under the x-axis label."""
-    scores = [s for s in intervals.scores if methods is None or s.method in methods]
+    """IQM over seeds against training steps with its 95% CI band, one panel per game of
+    ``games``, for ``methods`` (every game or method when ``None``); ``note`` goes under
+    the x-axis label."""
+    scores = [
+        s
+        for s in intervals.scores
+        if (methods is None or s.method in methods) and (games is None or s.game in games)
+    ]
     games = list(dict.fromkeys(s.game for s in scores))
     if not games:
         raise ValueError("plot_iqm_curves: none of the methods has a run")

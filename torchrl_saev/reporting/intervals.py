@@ -31,13 +31,20 @@ import numpy as np
 from torchrl_saev.reporting.curves import group_runs
 from torchrl_saev.reporting.runs import ReportError, Run, format_steps, markdown_row
 
+EXTRA_HINT = "pip install 'torchrl_saev[report]'"
+
+
+class IntervalsUnavailable(ReportError, ImportError):
+    """rliable, the ``report`` extra, is missing or cannot run here; the message names the
+    extra (a :class:`ReportError`: the commands print it as one line, exit 2)."""
+
+
 try:
     from rliable import library
 except (ImportError, TypeError) as err:  # arch 7, rliable's bootstrap, fails on pandas 3
-    raise ImportError(
-        f"interval estimates need rliable 1.2.0 and pandas < 3 ({err}): "
-        "pip install 'torchrl_saev[report]'"
-    ) from err
+    raise IntervalsUnavailable(
+        f"interval estimates need rliable 1.2.0 and pandas < 3 ({err}): {EXTRA_HINT}"
+    ) from None
 
 #: the baselines every other method is compared with, by their method labels
 BASELINES = ("A3CTB+SIL", "A3CTB+SIL, demos in D")

@@ -1,4 +1,4 @@
-"""The documentation pages' generated blocks: every table of the README's first screen,
+"""The documentation pages' generated parts: every table of the README's first screen,
 ``docs/results.md``, ``docs/head_start.md`` and ``docs/results/runs.md`` is drawn from the
 committed runs (``docs/results``) between two markers::
 
@@ -6,8 +6,13 @@ committed runs (``docs/results``) between two markers::
     ...
     <!-- end: NAME -->
 
-and :data:`BLOCKS` names the function that draws each (NAME -> lines). One command
-rewrites them all, and ``--check`` changes nothing and exits 1 if a page is not today's:
+and :data:`BLOCKS` names the function that draws each (NAME -> lines). The statistics are
+the interval estimates over seeds (:mod:`~torchrl_saev.reporting.intervals`, rliable's
+seeded bootstrap: ``pip install 'torchrl_saev[report]'``) of the runs that reached their
+game's last test, and their files and figures are ``docs/results/stats``
+(:mod:`~torchrl_saev.reporting.interval_report`). One command writes them and rewrites
+every block; ``--check`` changes nothing (it draws no figure) and exits 1 if a table is
+not today's. After collecting a run, this is all there is to run:
 
     python -m torchrl_saev.reporting.pages docs/results [--check]
 """
@@ -15,18 +20,44 @@ rewrites them all, and ``--check`` changes nothing and exits 1 if a page is not 
 from __future__ import annotations
 
 import argparse
+import dataclasses
 import re
 import sys
+import tempfile
 from collections.abc import Callable, Sequence
 from dataclasses import dataclass
-from functools import partial
+from functools import cached_property, partial
 from pathlib import Path
+from typing import TYPE_CHECKING
 
-from torchrl_saev.reporting.head_start_goal import check_goal, curves, goal_table, seed_means
+from torchrl_saev.cli.errors import run_command
+from torchrl_saev.reporting.head_start_goal import (
+    check_goal,
+    check_interval_goal,
+    curves,
+    goal_table,
+    interval_goal_table,
+    seed_means,
+)
 from torchrl_saev.reporting.head_start_table import candidate_tables
 from torchrl_saev.reporting.results_page import PublishedRun, study_runs, tables
-from torchrl_saev.reporting.runs import ReportError, format_steps, markdown_row
-from torchrl_saev.reporting.seed_summary import MethodRuns, by_method, cell, find_method, seed_table
+from torchrl_saev.reporting.runs import (
+    ReportError,
+    find_runs,
+    format_steps,
+    markdown_row,
+    testing_protocol,
+)
+from torchrl_saev.reporting.seed_summary import (
+    SHOWN_TESTS,
+    MethodRuns,
+    by_method,
+    cell,
+    find_method,
+)
+
+if TYPE_CHECKING:  # rliable, which the intervals need, is the `report` extra
+    from torchrl_saev.reporting.intervals import Estimate, Intervals
 
 #: the pages with generated blocks, relative to the repository root
 PAGES = ("README.md", "docs/results.md", "docs/head_start.md", "docs/results/runs.md")
@@ -35,6 +66,43 @@ BLOCK = re.compile(
     r"(?P<close><!-- end: (?P=name) -->)",
     re.DOTALL,
 )
+
+
+class PageData:
+    """What the pages are drawn from: the runs committed under ``results`` that reached
+    their game's last test, and their interval estimates (computed once, when a block or
+    the stats first needs them)."""
+
+    def __init__(self, results: Path):
+        self.results = Path(results)
+
+    @cached_property
+    def study(self) -> list[PublishedRun]:
+        return study_runs(self.results)
+
+    @cached_property
+    def groups(self) -> list[MethodRuns]:
+        return by_method(self.study)
+
+    @cached_property
+    def paths(self) -> list[Path]:
+        return [r.path for r in self.study]
+
+    @cached_property
+    def intervals(self) -> Intervals:
+        from torchrl_saev.reporting import intervals  # rliable: the `report` extra
+
+        return intervals.interval_estimates(find_runs(self.paths))
+
+    def estimate(self, game: str, method: str, step: str) -> Estimate:
+        found = self.intervals.estimate(game, method, step)
+        if found is None:
+            known = ", ".join(s.method for s in self.intervals.scores if s.game == game)
+            raise ReportError(
+                f"{self.results}: no committed {game} run of {method!r} with a test at {step} "
+                f"(there are: {known})"
+            )
+        return found
 
 
 @dataclass(frozen=True)
@@ -88,25 +156,36 @@ def _seeds(group: MethodRuns) -> str:
     return f"{group.seeds} seed{'s' if group.seeds > 1 else ''}"
 
 
-def choices_table(results: Path) -> list[str]:
-    """What to run: each choice's scores at 100k and 1M (the seeds' mean and range)."""
-    groups = by_method(study_runs(results))
+def _iqm(e: Estimate) -> str:
+    """``"978 [884, 1,138]"``, or the one run's score where there is one."""
+    if e.n == 1:
+        return f"{e.iqm:,.0f}"
+    return f"{e.iqm:,.0f} [{e.ci_low:,.0f}, {e.ci_high:,.0f}]"
+
+
+def choices_table(data: PageData) -> list[str]:
+    """What to run: each choice's IQM [95% CI] over its seeds at 100k and 1M, and ``n``."""
     lines = [
-        markdown_row(["method", "what it does", "100k", "1M", "seeds", "command"]),
+        markdown_row(
+            ["method", "what it does", "100k: IQM [95% CI]", "1M", "seeds (n)", "command"]
+        ),
         markdown_row(["---"] * 6),
     ]
     for c in CHOICES:
-        g = find_method(groups, c.game, c.method)
-        row = [c.name, c.does, cell(g.at("100k")), cell(g.at("1M")), g.seeds, f"`{c.command}`"]
+        at = [data.estimate(c.game, c.method, step) for step in ("100k", "1M")]
+        row = [c.name, c.does, *map(_iqm, at), at[-1].n, f"`{c.command}`"]
         lines.append(markdown_row(row))
     return lines
 
 
-def stats_table(results: Path, game: str) -> list[str]:
-    """A game's methods: the seeds' mean (range) at 0, 100k, 500k and 1M and over each
-    seed's tests from 100k, with the seed count."""
-    digits = 1 if game == "Pong" else 0
-    return seed_table(by_method(study_runs(results)), game, digits)
+def stats_table(data: PageData, game: str) -> list[str]:
+    """A game's methods: the IQM [95% CI] over seeds at :data:`SHOWN_TESTS` and over each
+    run's mean of the tests 100k-1M, with the seed count."""
+    from torchrl_saev.reporting.intervals import estimate_table
+
+    found = data.intervals
+    mine = dataclasses.replace(found, scores=[s for s in found.scores if s.game == game])
+    return estimate_table(mine, SHOWN_TESTS)
 
 
 @dataclass(frozen=True)
@@ -163,10 +242,10 @@ def _mean(values: Sequence[float]) -> float:
     return sum(values) / len(values)
 
 
-def paper_table(results: Path) -> list[str]:
+def paper_table(data: PageData) -> list[str]:
     """The paper's claims against ours: per method, its step-0 score, the tests from 100k
     at which its seeds' mean is above the compared method's, and its mean over them."""
-    groups = by_method(study_runs(results))
+    groups = data.groups
     lines = [
         markdown_row(
             ["the paper says", "method (seeds)", "step 0", "tests above", "mean 100k-1M", "against"]
@@ -200,11 +279,11 @@ def _mspacman(runs: Sequence[PublishedRun]) -> tuple[list[PublishedRun], list[Pu
     return [r for r in mine if r.pretrained], [r for r in mine if not r.pretrained]
 
 
-def goal_means(results: Path) -> list[str]:
+def goal_means(data: PageData) -> list[str]:
     """The head-start goal on each pre-trained MsPacman method's mean over its seeds,
     against each baseline method's mean over its seeds: per method, the tests at which it
     is not above them."""
-    pretrained, baselines = _mspacman(study_runs(results))
+    pretrained, baselines = _mspacman(data.study)
     against = seed_means(baselines)
     header = ["method, seeds' mean", "step 0", "not above the baselines at", "lowest / step 0"]
     lines = [markdown_row([*header, "last / step 0", "goal"]), markdown_row(["---"] * 6)]
@@ -222,13 +301,50 @@ def goal_means(results: Path) -> list[str]:
     return lines
 
 
-def goal_runs(results: Path) -> list[str]:
+def goal_runs(data: PageData) -> list[str]:
     """The head-start goal on each candidate run that reached 1M, against every baseline
     run on its own."""
-    candidates = Path(results) / "head_start"
-    pretrained, baselines = _mspacman(study_runs(results))
+    candidates = data.results / "head_start"
+    pretrained, baselines = _mspacman(data.study)
     mine = [r for r in pretrained if r.path.parent.parent == candidates]
     return goal_table([check_goal(n, c, curves(baselines)) for n, c in curves(mine).items()])
+
+
+def claim_pairs() -> list[tuple[str, str, str]]:
+    """``(game, method, baseline)``: the paper's pre-trainings over the baseline its claim
+    names, and each option of the README's table over both baselines."""
+    from torchrl_saev.reporting.intervals import BASELINES
+
+    paper = {(c.game, m) for c in CLAIMS for m in c.methods}
+    pairs = [(c.game, m, c.against) for c in CLAIMS if c.against in BASELINES for m in c.methods]
+    options = [c for c in CHOICES if c.method not in BASELINES and (c.game, c.method) not in paper]
+    return pairs + [(c.game, c.method, b) for c in options for b in BASELINES]
+
+
+def improvements(data: PageData) -> list[str]:
+    """The probability of improvement [95% CI] of each of :func:`claim_pairs`."""
+    from torchrl_saev.reporting.intervals import improvement_table
+
+    pairs = set(claim_pairs())
+    found = data.intervals
+    chosen = [i for i in found.improvements if (i.game, i.method, i.baseline) in pairs]
+    return improvement_table(dataclasses.replace(found, improvements=chosen))
+
+
+#: the seeds the goal's interval form asks of a method and of each baseline
+GOAL_SEEDS = 5
+
+
+def goal_intervals(data: PageData) -> list[str]:
+    """The goal's interval form for the first choice of the README's table (the option)
+    against both baselines."""
+    from torchrl_saev.reporting.intervals import BASELINES
+
+    option = CHOICES[0]
+    check = check_interval_goal(
+        data.intervals, option.game, option.method, BASELINES, min_seeds=GOAL_SEEDS
+    )
+    return interval_goal_table([check])
 
 
 #: the study's runs the candidates' table shows beside them, cut at the candidates' last
@@ -244,20 +360,22 @@ CANDIDATE_REFERENCES = (
 )
 
 
-def candidates(results: Path) -> list[str]:
-    refs = [Path(results) / "runs" / name for name in CANDIDATE_REFERENCES]
-    return candidate_tables(Path(results) / "head_start", refs).rstrip("\n").splitlines()
+def candidates(data: PageData) -> list[str]:
+    refs = [data.results / "runs" / name for name in CANDIDATE_REFERENCES]
+    return candidate_tables(data.results / "head_start", refs).rstrip("\n").splitlines()
 
 
-def runs_page(results: Path) -> list[str]:
-    return tables(results).splitlines()
+def runs_page(data: PageData) -> list[str]:
+    return tables(data.results).splitlines()
 
 
 #: NAME -> the function that draws the block ``<!-- generated: NAME -->``
-BLOCKS: dict[str, Callable[[Path], list[str]]] = {
+BLOCKS: dict[str, Callable[[PageData], list[str]]] = {
     "choices": choices_table,
     "stats-MsPacman": partial(stats_table, game="MsPacman"),
     "stats-Pong": partial(stats_table, game="Pong"),
+    "improvements": improvements,
+    "goal-intervals": goal_intervals,
     "against-paper": paper_table,
     "goal-means": goal_means,
     "goal-runs": goal_runs,
@@ -266,8 +384,8 @@ BLOCKS: dict[str, Callable[[Path], list[str]]] = {
 }
 
 
-def render(text: str, results: Path, page: str = "the page") -> str:
-    """``text`` with each generated block drawn again from ``results``."""
+def render(text: str, data: PageData, page: str = "the page") -> str:
+    """``text`` with each generated block drawn again from ``data``."""
 
     def draw(match: re.Match) -> str:
         name = match["name"]
@@ -275,20 +393,42 @@ def render(text: str, results: Path, page: str = "the page") -> str:
             raise ReportError(
                 f"{page}: unknown generated block {name!r} (known: {', '.join(BLOCKS)})"
             )
-        body = "\n".join(BLOCKS[name](results))
+        body = "\n".join(BLOCKS[name](data))
         return f"{match['open']}{body}\n{match['close']}"
 
     return BLOCK.sub(draw, text)
 
 
-def regenerate(root: Path, results: Path, write: bool = True) -> list[Path]:
-    """Draws every page's blocks again; returns the pages that were not today's (rewritten
-    when ``write``)."""
-    stale = []
+def regenerate_stats(data: PageData, write: bool = True) -> list[Path]:
+    """The interval report of the runs (``<results>/stats``, its tables and, when
+    ``write``, its figures drawn again); returns the tables that were not today's."""
+    from torchrl_saev.reporting import interval_report, intervals
+
+    out = data.results / "stats"
+    old = {
+        name: (out / name).read_text() if (out / name).is_file() else None
+        for name in interval_report.TABLES
+    }
+    args = (data.intervals, intervals.DEFAULT_REPS, intervals.DEFAULT_SEED)
+    if write:
+        note = testing_protocol(data.paths)
+        interval_report.write_interval_report(args[0], out, note, *args[1:])
+        new = {name: (out / name).read_text() for name in interval_report.TABLES}
+    else:
+        with tempfile.TemporaryDirectory() as tmp:
+            made = interval_report.write_tables(args[0], Path(tmp), *args[1:])
+            new = {path.name: path.read_text() for path in made}
+    return [out / name for name in interval_report.TABLES if new[name] != old[name]]
+
+
+def regenerate(root: Path, data: PageData, write: bool = True) -> list[Path]:
+    """Writes the interval report (:func:`regenerate_stats`) and draws every page's blocks
+    again; returns the tables and pages that were not today's (rewritten when ``write``)."""
+    stale = regenerate_stats(data, write)
     for name in PAGES:
         page = Path(root) / name
         text = page.read_text()
-        new = render(text, Path(results), str(page))
+        new = render(text, data, str(page))
         if new != text:
             stale.append(page)
             if write:
@@ -301,13 +441,18 @@ def main(argv: Sequence[str] | None = None) -> int:
     parser.add_argument("results", type=Path, help="the results folder, e.g. docs/results")
     parser.add_argument("--root", type=Path, default=Path("."), help="the repository root")
     parser.add_argument(
-        "--check", action="store_true", help="change nothing; exit 1 if a page is not today's"
+        "--check", action="store_true", help="change nothing; exit 1 if a table is not today's"
     )
+    parser.add_argument("-v", "--verbose", action="store_true", help="tracebacks on errors")
     args = parser.parse_args(argv)
-    stale = regenerate(args.root, args.results, write=not args.check)
-    for page in stale:
-        print(f"{page}: {'not today' if args.check else 'rewritten'}")
-    return 1 if stale and args.check else 0
+
+    def work() -> int:
+        stale = regenerate(args.root, PageData(args.results), write=not args.check)
+        for path in stale:
+            print(f"{path}: {'not today' if args.check else 'rewritten'}")
+        return 1 if stale and args.check else 0
+
+    return run_command("pages", work, verbose=args.verbose)
 
 
 if __name__ == "__main__":
