@@ -44,16 +44,8 @@ from torchrl_saev.reporting.results_page import PublishedRun, study_runs, tables
 from torchrl_saev.reporting.runs import (
     ReportError,
     find_runs,
-    format_steps,
     markdown_row,
     testing_protocol,
-)
-from torchrl_saev.reporting.seed_summary import (
-    SHOWN_TESTS,
-    MethodRuns,
-    by_method,
-    cell,
-    find_method,
 )
 
 if TYPE_CHECKING:  # rliable, which the intervals need, is the `report` extra
@@ -79,10 +71,6 @@ class PageData:
     @cached_property
     def study(self) -> list[PublishedRun]:
         return study_runs(self.results)
-
-    @cached_property
-    def groups(self) -> list[MethodRuns]:
-        return by_method(self.study)
 
     @cached_property
     def paths(self) -> list[Path]:
@@ -152,15 +140,11 @@ CHOICES = (
 )
 
 
-def _seeds(group: MethodRuns) -> str:
-    return f"{group.seeds} seed{'s' if group.seeds > 1 else ''}"
-
-
-def _iqm(e: Estimate) -> str:
+def _iqm(e: Estimate, digits: int = 0) -> str:
     """``"978 [884, 1,138]"``, or the one run's score where there is one."""
     if e.n == 1:
-        return f"{e.iqm:,.0f}"
-    return f"{e.iqm:,.0f} [{e.ci_low:,.0f}, {e.ci_high:,.0f}]"
+        return f"{e.iqm:,.{digits}f}"
+    return f"{e.iqm:,.{digits}f} [{e.ci_low:,.{digits}f}, {e.ci_high:,.{digits}f}]"
 
 
 def choices_table(data: PageData) -> list[str]:
@@ -176,6 +160,11 @@ def choices_table(data: PageData) -> list[str]:
         row = [c.name, c.does, *map(_iqm, at), at[-1].n, f"`{c.command}`"]
         lines.append(markdown_row(row))
     return lines
+
+
+#: the tests the statistics tables print, and the first test the comparisons count
+SHOWN_TESTS = ("0", "100k", "500k", "1M")
+MEAN_FROM = 100_000
 
 
 def stats_table(data: PageData, game: str) -> list[str]:
@@ -226,47 +215,41 @@ CLAIMS = (
 )
 
 
-def _tests_above(group: MethodRuns, against: MethodRuns) -> str:
-    """At how many tests from 100k the seeds' mean is above ``against``'s."""
-    tests = [t for t in dict.fromkeys(_labels(group)) if t != "0"]
-    means = [(_mean(group.at(t)), _mean(against.at(t))) for t in tests]
-    above = sum(1 for ours, theirs in means if ours > theirs)
+def _tests_above(data: PageData, game: str, method: str, against: str) -> str:
+    """At how many tests from 100k ``method``'s IQM is above ``against``'s."""
+    scores = next(s for s in data.intervals.scores if (s.game, s.method) == (game, method))
+    tests = [t for t, step in zip(scores.tests, scores.steps, strict=True) if step >= MEAN_FROM]
+    above = sum(
+        data.estimate(game, method, t).iqm > data.estimate(game, against, t).iqm for t in tests
+    )
     return f"{above} of {len(tests)}"
 
 
-def _labels(group: MethodRuns) -> list[str]:
-    return [format_steps(s) for s in sorted(group.runs[0].scores)]
-
-
-def _mean(values: Sequence[float]) -> float:
-    return sum(values) / len(values)
-
-
 def paper_table(data: PageData) -> list[str]:
-    """The paper's claims against ours: per method, its step-0 score, the tests from 100k
-    at which its seeds' mean is above the compared method's, and its mean over them."""
-    groups = data.groups
+    """The paper's claims against ours: per method, its step-0 IQM [95% CI] over seeds, the
+    tests from 100k at which its IQM is above the compared method's, and its IQM over each
+    seed's mean of those tests."""
+    window = data.intervals.window
     lines = [
-        markdown_row(
-            ["the paper says", "method (seeds)", "step 0", "tests above", "mean 100k-1M", "against"]
-        ),
+        markdown_row(["the paper says", "method (n)", "step 0", "IQM above at", window, "against"]),
         markdown_row(["---"] * 6),
     ]
     for claim in CLAIMS:
-        against = find_method(groups, claim.game, claim.against)
-        digits = 1 if claim.game == "Pong" else 0
+        game, base = claim.game, claim.against
+        digits = 1 if game == "Pong" else 0
         vs = (
-            f"{claim.against} ({_seeds(against)}): {cell(against.at('0'), digits)} at step 0, "
-            f"{cell(against.means(), digits)} over 100k-1M"
+            f"{base} (n={data.estimate(game, base, window).n}): "
+            f"{_iqm(data.estimate(game, base, '0'), digits)} at step 0, "
+            f"{_iqm(data.estimate(game, base, window), digits)} over {window}"
         )
         for i, method in enumerate(claim.methods):
-            g = find_method(groups, claim.game, method)
+            mean = data.estimate(game, method, window)
             row = [
                 claim.says if i == 0 else "",
-                f"{method} ({_seeds(g)})",
-                cell(g.at("0"), digits),
-                _tests_above(g, against),
-                cell(g.means(), digits),
+                f"{method} (n={mean.n})",
+                _iqm(data.estimate(game, method, "0"), digits),
+                _tests_above(data, game, method, base),
+                _iqm(mean, digits),
                 vs if i == 0 else "",
             ]
             lines.append(markdown_row(row))

@@ -18,10 +18,11 @@ and their manifest, :mod:`~torchrl_saev.reporting.published_networks`).
     python -m torchrl_saev.reporting.results_page demos --root <demos root> --into docs/results
     python -m torchrl_saev.reporting.results_page tables docs/results
 
-``python -m torchrl_saev.reporting.pages docs/results`` draws every table of the
-documentation pages from these files (:mod:`~torchrl_saev.reporting.pages`);
-``tests/test_results_page.py`` checks that it changes nothing, and the score tables against
-the copied ``scores.csv`` files they cite.
+``python -m torchrl_saev.reporting.pages docs/results`` draws from these files the interval
+statistics over seeds and their figures (``docs/results/stats``) and every table of the
+documentation pages (:mod:`~torchrl_saev.reporting.pages`); ``tests/test_results_page.py``
+checks that it changes nothing, and the score tables against the copied ``scores.csv``
+files they cite.
 """
 
 from __future__ import annotations
