@@ -18,7 +18,7 @@ from torchrl_saev.reporting import intervals
 from torchrl_saev.reporting.curves import PAPER_FIGURES, save_figure
 from torchrl_saev.reporting.intervals import BASELINES, Intervals
 
-#: the report's tables, and what :func:`write_tables` writes each from
+#: the report's tables, in the order :func:`write_tables` returns them
 TABLES = ("stats.csv", "probability_of_improvement.csv", "intervals.md")
 
 

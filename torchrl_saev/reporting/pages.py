@@ -392,14 +392,14 @@ def regenerate_stats(data: PageData, write: bool = True) -> list[Path]:
         name: (out / name).read_text() if (out / name).is_file() else None
         for name in interval_report.TABLES
     }
-    args = (data.intervals, intervals.DEFAULT_REPS, intervals.DEFAULT_SEED)
+    found, reps, seed = data.intervals, intervals.DEFAULT_REPS, intervals.DEFAULT_SEED
     if write:
         note = testing_protocol(data.paths)
-        interval_report.write_interval_report(args[0], out, note, *args[1:])
+        interval_report.write_interval_report(found, out, note, reps, seed)
         new = {name: (out / name).read_text() for name in interval_report.TABLES}
     else:
         with tempfile.TemporaryDirectory() as tmp:
-            made = interval_report.write_tables(args[0], Path(tmp), *args[1:])
+            made = interval_report.write_tables(found, Path(tmp), reps, seed)
             new = {path.name: path.read_text() for path in made}
     return [out / name for name in interval_report.TABLES if new[name] != old[name]]
 
