@@ -22,6 +22,7 @@ from torchrl_saev.reporting.pages import (
     main,
     regenerate,
     render,
+    seeds_table,
 )
 from torchrl_saev.reporting.results_page import collect_run, run_summary, tables
 from torchrl_saev.reporting.runs import ReportError
@@ -130,6 +131,34 @@ def test_a_page_is_short_and_has_no_dates_of_work_or_issue_numbers(page, most):
     assert len(text.splitlines()) <= most
     prose = BLOCK.sub("", text)  # a generated table's dates are its runs' provenance
     assert not re.findall(r"\b20\d\d-\d\d-\d\d\b|\bissues? \d+", prose, re.IGNORECASE)
+
+
+def test_the_seeds_table_gives_each_planned_seed_its_run_or_to_make(data):
+    rows = {
+        tuple(c.strip() for c in line.strip("|").split("|"))[:2]: line
+        for line in seeds_table(data)[2:]
+    }
+    baseline = [c.strip() for c in rows["MsPacman", "A3CTB+SIL"].strip("|").split("|")]
+    summary = yaml.safe_load((RESULTS / "runs/MsPacman_baseline_s0/summary.yaml").read_text())
+    wall, speed = summary["wall_time_s"] / 3600, summary["steps_per_s"]
+    assert baseline[2] == f"{wall:.2f} h, {speed:.0f}/s"
+    made = sum(c != "to make" for c in baseline[2:7])
+    assert baseline[7] == f"{made} of 5"
+    pong = [c.strip() for c in rows["Pong", "A3CTB+SIL"].strip("|").split("|")]
+    assert pong[5:7] == ["", ""] and pong[7].endswith("of 3")  # Pong's rows: three seeds
+
+
+INTERVAL = re.compile(r"-?[\d,]+(?:\.\d+)? \[-?[\d,.]+, -?[\d,.]+\]")
+
+
+@pytest.mark.parametrize("page", ["README.md", "docs/results.md"])
+def test_every_interval_the_prose_quotes_is_one_a_generated_table_prints(page):
+    """Typed sentences go stale when a run is collected: an interval quoted in the prose
+    must be printed, as it is quoted, by one of the page's generated tables."""
+    text = (ROOT / page).read_text()
+    tables = "\n".join(m["body"] for m in BLOCK.finditer(text))
+    quoted = INTERVAL.findall(BLOCK.sub("", text))
+    assert [q for q in quoted if q not in tables] == []
 
 
 def test_the_results_page_names_the_prior_art_of_the_options():

@@ -352,6 +352,52 @@ def runs_page(data: PageData) -> list[str]:
     return tables(data.results).splitlines()
 
 
+@dataclass(frozen=True)
+class Planned:
+    """A row of the study and how many seeds it is taken to."""
+
+    game: str
+    method: str  # the runs' method label
+    seeds: int
+
+
+#: the study's rows at five seeds (Pong's two at three), the field's fewest for intervals
+STUDY_PLAN = (
+    Planned("MsPacman", "A3CTB+SIL", 5),
+    Planned("MsPacman", "A3CTB+SIL, demos in D", 5),
+    Planned("MsPacman", "[SL]", 5),
+    Planned("MsPacman", "[SL+V]", 5),
+    Planned("MsPacman", "[SL+V+AE]", 5),
+    Planned("MsPacman", "[SL+V], the authors' code + KL 1 to 0 over 500k", 5),
+    Planned("Pong", "A3CTB+SIL", 3),
+    Planned("Pong", "[SL+V]", 3),
+)
+
+
+def _seed_cell(run: PublishedRun | None) -> str:
+    if run is None:
+        return "to make"
+    hours, speed = run.summary.get("wall_time_s"), run.summary.get("steps_per_s")
+    return ", ".join(
+        [*([f"{hours / 3600:.2f} h"] if hours else []), *([f"{speed:.0f}/s"] if speed else [])]
+    )
+
+
+def seeds_table(data: PageData) -> list[str]:
+    """The study's rows by seed: each run's wall time and agent steps/s, or "to make"."""
+    width = max(p.seeds for p in STUDY_PLAN)
+    lines = [
+        markdown_row(["game", "method", *(f"seed {s}" for s in range(width)), "made"]),
+        markdown_row(["---"] * (width + 3)),
+    ]
+    for plan in STUDY_PLAN:
+        runs = {r.seed: r for r in data.study if (r.game, r.method) == (plan.game, plan.method)}
+        cells = [_seed_cell(runs.get(s)) if s < plan.seeds else "" for s in range(width)]
+        made = sum(s in runs for s in range(plan.seeds))
+        lines.append(markdown_row([plan.game, plan.method, *cells, f"{made} of {plan.seeds}"]))
+    return lines
+
+
 #: NAME -> the function that draws the block ``<!-- generated: NAME -->``
 BLOCKS: dict[str, Callable[[PageData], list[str]]] = {
     "choices": choices_table,
@@ -364,6 +410,7 @@ BLOCKS: dict[str, Callable[[PageData], list[str]]] = {
     "goal-runs": goal_runs,
     "candidates": candidates,
     "runs": runs_page,
+    "seeds": seeds_table,
 }
 
 
