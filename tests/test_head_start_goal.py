@@ -1,4 +1,4 @@
-"""Issue 27's goal on runs: above every baseline run at every test from 100k, no test below
+"""The head-start goal on runs: above every baseline run at every test from 100k, no test below
 80% of step 0, the last test above step 0; each condition fails on its own."""
 
 from __future__ import annotations

@@ -1,4 +1,4 @@
-"""The ``transfer`` options beyond the paper (issue 18), against NumPy written out."""
+"""The ``transfer`` options beyond the paper, against NumPy written out."""
 
 from __future__ import annotations
 
@@ -286,7 +286,7 @@ def test_a_kl_coefficient_without_its_loss_is_refused():
 @pytest.mark.parametrize("transfer", ["all", "no_fc"])
 def test_the_paper_runs_with_every_option_off(exp, transfer):
     """The shipped experiments with pre-training compose to the paper's method: no
-    option of issue 18 is on, and nothing is probed."""
+    option beyond the paper is on, and nothing is probed."""
     with initialize_config_dir(config_dir=CONF_DIR, version_base=None):
         overrides = [f"+exp={exp}", "pretrain=sl_v", f"transfer={transfer}", "run_dir=r"]
         cfg = compose("config", overrides=overrides)
@@ -317,7 +317,7 @@ CANDIDATES = sorted(p.stem for p in (Path(CONF_DIR) / "candidate").glob("*.yaml"
 
 @pytest.mark.parametrize("candidate", CANDIDATES)
 def test_each_candidate_changes_the_head_start_options_alone(candidate):
-    """Issue 27's candidates (``+candidate=``) differ from the paper's method in
+    """The candidates (``+candidate=``) differ from the paper's method in
     ``transfer.*`` only, ``paper`` in nothing."""
     method = ["game=MsPacman", "+method=sl_v_ae_all"]
     with initialize_config_dir(config_dir=CONF_DIR, version_base=None):
@@ -384,7 +384,7 @@ def test_an_adapted_kl_coefficient_continues_across_a_resume(tmp_path):
 def test_each_kl_method_is_its_base_with_the_kl_candidate_and_turns_back_into_it(
     winner: str, base: str
 ):
-    """``+method=sl_all_kl`` (issue 27's winner from [SL]) and ``+method=sl_v_code_all_kl`` (from
+    """``+method=sl_all_kl`` (the candidate kept after [SL]) and ``+method=sl_v_code_all_kl`` (from
     the authors' code's [SL+V]) are their base method with ``+candidate=kl_decay_500k`` to the
     last key; ``candidate=paper`` on top gives the base method back."""
 

@@ -1,5 +1,5 @@
 # @package _global_
-# The KL penalty towards the transferred policy (TransferKLLoss) at issue 18's coefficient,
+# The KL penalty towards the transferred policy (TransferKLLoss) at the probe's coefficient,
 # decayed over 1M agent steps rather than 100k (which held MsPacman [SL+V] at 651 at 100k,
 # then let go once it had decayed).
 transfer:

@@ -1,2 +1,2 @@
 # @package _global_
-# Issue 27's reference: the paper's method as it is, every head-start option off.
+# The reference: the paper's method as it is, every head-start option off.

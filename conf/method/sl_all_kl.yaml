@@ -1,5 +1,5 @@
 # @package _global_
-# Beyond the paper (issue 27): [SL] all layers, A3CTB+SIL with the demonstrations in D, and
+# Beyond the paper: [SL] all layers, A3CTB+SIL with the demonstrations in D, and
 # the KL penalty towards the transferred policy decayed over the first 500k agent steps
 # (conf/candidate/kl_decay_500k.yaml), which keeps the pre-trained policy's head start where
 # the paper's method loses it in the first 100k steps (docs/results.md, "Beyond the paper").

@@ -1,5 +1,5 @@
 # @package _global_
-# Beyond the paper (issue 27): the authors' code's [SL+V] (conf/method/sl_v_code_all.yaml:
+# Beyond the paper: the authors' code's [SL+V] (conf/method/sl_v_code_all.yaml:
 # its pre-training, SIL's value coefficient and batch, the reward shift) with the KL penalty
 # towards the transferred policy decayed over the first 500k agent steps
 # (conf/candidate/kl_decay_500k.yaml) (docs/results.md, "Beyond the paper").

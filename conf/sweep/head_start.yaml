@@ -1,5 +1,5 @@
 # @package _global_
-# Issue 27: candidates that keep a transferred policy's head start (conf/candidate/), side by
+# Candidates that keep a transferred policy's head start (conf/candidate/), side by
 # side at 300k agent steps from one published network, on the study's protocol
 # (conf/sweep/evidence.yaml: seed 0, the paper's lr annealed over 50M, 25,000-step tests
 # every 100k on one env), e.g.

@@ -1,5 +1,5 @@
 # Beyond the paper, all off by default: options that keep a transferred policy through
-# its first A3CTB+SIL updates, and the ablations that measure what erases it (issue 18;
+# its first A3CTB+SIL updates, and the ablations that measure what erases it (
 # torchrl_saev/training/head_start_schedule.py). Each transfer option file starts from these.
 defaults:
   - _schema  # torchrl_saev/settings/schema.py: TransferSettings

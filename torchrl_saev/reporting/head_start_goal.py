@@ -1,4 +1,4 @@
-"""Issue 27's goal, checked on collected runs: a pre-trained agent that is above every
+"""The head-start goal, checked on collected runs: a pre-trained agent that is above every
 baseline run at every test from ``first`` agent steps on, at no test there more than
 ``1 - floor`` below its own step-0 score, and above its step-0 score at its last test.
 

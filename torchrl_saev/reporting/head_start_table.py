@@ -1,4 +1,4 @@
-"""The head-start candidates' tables (issue 27, ``+sweep=head_start``): per run, its testing
+"""The head-start candidates' tables (``+sweep=head_start``): per run, its testing
 score at each test with its agent steps/s, and what the probe measured of its policy at
 those steps (KL from the transferred policy, accuracy on the demonstrators' actions,
 entropy).

@@ -237,7 +237,7 @@ class ProbeConfig:
 @dataclass(frozen=True)
 class HeadStartConfig:
     """``transfer.*`` beyond the paper, all off by default: the options that keep a
-    transferred policy and the ablations that measure what erases it (issue 18).
+    transferred policy and the ablations that measure what erases it (``transfer.probe``).
 
     - ``critic_warmup``: for the first N agent steps only the value head learns (A3C's
       and SIL's gradients to the trunk and the policy head are dropped);

@@ -1,6 +1,7 @@
 """What ``transfer.*`` changes over the first agent steps of a run (beyond the paper).
 
-A transferred policy is erased within about 20,000 agent steps of A3CTB+SIL (issue 18).
+A transferred policy is erased within about 20,000 agent steps of A3CTB+SIL
+(docs/results.md, "When it does not agree").
 The schedule applies the options that protect it, and the ablations that test why it
 goes, as functions of the agent step:
 

@@ -76,7 +76,7 @@ class CompiledStep(CompiledFunction):
     compiler is unavailable (e.g. no C++ compiler on the machine).
 
     The clipping stays outside it. Measured here on the 88x88 network (1 thread, quiet,
-    warm / cold caches; ``benchmarks/learner_parts.py``, issue 29): the eager
+    warm / cold caches; ``benchmarks/learner_parts.py``): the eager
     :func:`clip_by_global_norm_` then this step 2.41 / 2.94 ms, torch's ``clip_grad_norm_``
     then this step 2.53 / 3.01 ms, both compiled as one graph 2.20 / 2.39 ms. The fused
     graph would save 1-2% of a 29 ms learner update, less than the full loop's run-to-run
