@@ -6,6 +6,7 @@ the pages stay short and describe the results as they are."""
 from __future__ import annotations
 
 import csv
+import math
 import re
 from pathlib import Path
 
@@ -14,11 +15,14 @@ import yaml
 
 from torchrl_saev.artefacts.run_dir import RunDir
 from torchrl_saev.reporting.interval_report import TABLES
+from torchrl_saev.reporting.intervals import Estimate
 from torchrl_saev.reporting.pages import (
     BLOCK,
     PAGES,
     PageData,
+    against_baseline,
     choices_table,
+    headline,
     main,
     regenerate,
     render,
@@ -146,6 +150,40 @@ def test_the_seeds_table_gives_each_planned_seed_its_run_or_to_make(data):
     assert baseline[7] == f"{made} of 5"
     pong = [c.strip() for c in rows["Pong", "A3CTB+SIL"].strip("|").split("|")]
     assert pong[5:7] == ["", ""] and pong[7].endswith("of 3")  # Pong's rows: three seeds
+
+
+def estimate(iqm: float, low: float = math.nan, high: float = math.nan, n: int = 1) -> Estimate:
+    return Estimate("MsPacman", "m", "100k-1M", n, iqm, low, high)
+
+
+def test_a_claim_says_where_the_method_lies_against_the_baselines_interval():
+    base = estimate(600.0, 500.0, 700.0, n=4)
+    assert against_baseline(estimate(701.0), base) == "above its CI"
+    assert against_baseline(estimate(650.0), base) == "inside its CI"
+    assert against_baseline(estimate(499.0), base) == "below its CI"
+    assert against_baseline(estimate(800.0, 701.0, 900.0, 3), base) == "its CI wholly above theirs"
+    assert against_baseline(estimate(400.0, 300.0, 499.0, 3), base) == "its CI wholly below theirs"
+    assert against_baseline(estimate(650.0, 690.0, 900.0, 3), base) == "the CIs overlap"
+    one = estimate(600.0)
+    assert against_baseline(estimate(601.0, 550.0, 650.0, 3), one) == "above its one run"
+    assert against_baseline(estimate(600.0), one) == "not above its one run"
+
+
+def test_the_headline_states_every_claim_with_the_tables_numbers(data):
+    lines = headline(data)
+    paper = [line for line in lines if "(beyond the paper)" not in line]
+    with open(RESULTS / "stats" / "stats.csv", newline="") as f:
+        stats = {(r["game"], r["method"], r["step"]): r for r in csv.DictReader(f)}
+    games = {game for game, _, _ in stats}
+    expected = [(g, m) for g in sorted(games) for m in ("[SL]", "[SL+V]", "[SL+V+AE]")]
+    assert [(line[2:].split(",")[0], line.split("**")[1]) for line in paper] == [
+        (g, m) for g, m in expected if (g, m, "100k-1M") in stats
+    ]
+    base = stats["MsPacman", "A3CTB+SIL", "100k-1M"]
+    low, high = float(base["ci_low"]), float(base["ci_high"])
+    quoted = f"`A3CTB+SIL`'s {float(base['iqm']):.1f} [{low:.1f}, {high:.1f}] (n={base['n']})"
+    assert all(quoted in line for line in lines if line.startswith("- MsPacman"))
+    assert lines[-1].count("against `") == 2  # the option against both baselines
 
 
 INTERVAL = re.compile(r"-?[\d,]+(?:\.\d+)? \[-?[\d,.]+, -?[\d,.]+\]")

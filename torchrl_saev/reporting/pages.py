@@ -177,6 +177,74 @@ def stats_table(data: PageData, game: str) -> list[str]:
     return estimate_table(mine, SHOWN_TESTS)
 
 
+#: the paper's pre-trainings whose claim the headline states, each against the baseline
+HEADLINE_ROWS = ("[SL]", "[SL+V]", "[SL+V+AE]")
+
+
+def _has_ci(e: Estimate) -> bool:
+    return e.ci_low == e.ci_low  # NaN (one seed) is not equal to itself
+
+
+def _estimate(e: Estimate, digits: int = 1) -> str:
+    """``"1095.4 [1072.3, 1129.0] (n=3)"``, or ``"997.8 (n=1)"``: one seed has no CI."""
+    ci = f" [{e.ci_low:.{digits}f}, {e.ci_high:.{digits}f}]" if _has_ci(e) else ""
+    return f"{e.iqm:.{digits}f}{ci} (n={e.n})"
+
+
+def against_baseline(mine: Estimate, theirs: Estimate) -> str:
+    """Where ``mine`` lies against ``theirs``: CI against CI where both have one, else a
+    point against the other's CI, else point against point."""
+    if not _has_ci(theirs):
+        return "above its one run" if mine.iqm > theirs.iqm else "not above its one run"
+    if not _has_ci(mine):
+        if mine.iqm > theirs.ci_high:
+            return "above its CI"
+        return "below its CI" if mine.iqm < theirs.ci_low else "inside its CI"
+    if mine.ci_low > theirs.ci_high:
+        return "its CI wholly above theirs"
+    if mine.ci_high < theirs.ci_low:
+        return "its CI wholly below theirs"
+    return "the CIs overlap"
+
+
+def _claim(data: PageData, game: str, method: str, baselines: Sequence[str]) -> str:
+    """A method against each of ``baselines``: the IQM [95% CI] over each seed's mean of
+    the tests 100k-1M, where it lies against each baseline's, at how many of those tests
+    its CI lies wholly above theirs (both with CIs), and the probability of improvement."""
+    window = data.intervals.window
+    mine = data.estimate(game, method, window)
+    parts = []
+    for baseline in baselines:
+        theirs = data.estimate(game, baseline, window)
+        better = data.intervals.improvement(game, method, baseline, window)
+        where = against_baseline(mine, theirs)
+        if _has_ci(mine) and _has_ci(theirs):
+            where += f", and so at {_tests_above(data, game, method, baseline, ci=True)} tests"
+        chance = f"{better.probability:.2f}"
+        if better.ci_low == better.ci_low:
+            chance += f" [{better.ci_low:.2f}, {better.ci_high:.2f}]"
+        parts.append(f"against `{baseline}`'s {_estimate(theirs)} {where}, P(improvement) {chance}")
+    return f"over the tests {window}, {_estimate(mine)}: {'; '.join(parts)}"
+
+
+def headline(data: PageData, games: Sequence[str] = ("MsPacman", "Pong")) -> list[str]:
+    """The study's claims as interval statements, one per claim: each of the paper's
+    pre-trainings (all layers) against the A3CTB+SIL baseline, and the first of the
+    README's choices (the option beyond the paper) against both baselines."""
+    from torchrl_saev.reporting.intervals import BASELINES
+
+    present = {(s.game, s.method) for s in data.intervals.scores}
+    lines = [
+        f"- {game}, **{method}** {_claim(data, game, method, BASELINES[:1])}."
+        for game in games
+        for method in HEADLINE_ROWS
+        if (game, method) in present
+    ]
+    option = CHOICES[0]
+    claim = _claim(data, option.game, option.method, BASELINES)
+    return [*lines, f"- {option.game}, **{option.name}** (beyond the paper) {claim}."]
+
+
 @dataclass(frozen=True)
 class Claim:
     """A row of the table against the paper: what the paper says, and which of our
@@ -215,14 +283,17 @@ CLAIMS = (
 )
 
 
-def _tests_above(data: PageData, game: str, method: str, against: str) -> str:
-    """At how many tests from 100k ``method``'s IQM is above ``against``'s."""
+def _tests_above(data: PageData, game: str, method: str, against: str, ci: bool = False) -> str:
+    """At how many tests from 100k ``method``'s IQM is above ``against``'s (``ci``: the
+    low end of its CI above the high end of theirs)."""
     scores = next(s for s in data.intervals.scores if (s.game, s.method) == (game, method))
     tests = [t for t, step in zip(scores.tests, scores.steps, strict=True) if step >= MEAN_FROM]
-    above = sum(
-        data.estimate(game, method, t).iqm > data.estimate(game, against, t).iqm for t in tests
-    )
-    return f"{above} of {len(tests)}"
+
+    def above(test: str) -> bool:
+        mine, theirs = data.estimate(game, method, test), data.estimate(game, against, test)
+        return mine.ci_low > theirs.ci_high if ci else mine.iqm > theirs.iqm
+
+    return f"{sum(map(above, tests))} of {len(tests)}"
 
 
 def paper_table(data: PageData) -> list[str]:
@@ -401,6 +472,8 @@ def seeds_table(data: PageData) -> list[str]:
 #: NAME -> the function that draws the block ``<!-- generated: NAME -->``
 BLOCKS: dict[str, Callable[[PageData], list[str]]] = {
     "choices": choices_table,
+    "headline": headline,
+    "headline-MsPacman": partial(headline, games=("MsPacman",)),
     "stats-MsPacman": partial(stats_table, game="MsPacman"),
     "stats-Pong": partial(stats_table, game="Pong"),
     "improvements": improvements,
