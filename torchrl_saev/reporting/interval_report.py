@@ -10,6 +10,7 @@ paper's figures whose methods are present (``<figure>_iqm.png``), ``iqm_interval
 
 from __future__ import annotations
 
+from collections.abc import Sequence
 from dataclasses import dataclass
 from pathlib import Path
 
@@ -55,12 +56,20 @@ def write_tables(found: Intervals, out: Path, reps: int, seed: int) -> list[Path
     ]
 
 
-def write_figures(found: Intervals, out: Path, note: str, seed: int, svg: bool) -> list[Path]:
+def write_figures(
+    found: Intervals,
+    out: Path,
+    note: str,
+    seed: int,
+    svg: bool,
+    game_methods: Sequence[str] | None = None,
+) -> list[Path]:
     """The report's figures of ``found`` in ``out``; ``note`` (the testing protocol) goes
-    under the curves' x-axis."""
+    under the curves' x-axis; ``game_methods``: the methods of the one-game figures (every
+    method when ``None``)."""
     made = save_figure(figures.plot_iqm_curves(found, note=note), out, "iqm_curves", svg)
     for game in dict.fromkeys(s.game for s in found.scores):
-        fig = figures.plot_iqm_curves(found, note=note, games=[game])
+        fig = figures.plot_iqm_curves(found, game_methods, note=note, games=[game])
         made += save_figure(fig, out, f"iqm_{game}", svg)
     for name, (title, methods) in PAPER_FIGURES.items():
         # as report's figures: drawn when a method beside the shared baseline is present
@@ -78,10 +87,17 @@ def write_figures(found: Intervals, out: Path, note: str, seed: int, svg: bool) 
 
 
 def write_interval_report(
-    found: Intervals, out: Path, note: str, reps: int, seed: int, svg: bool = False
+    found: Intervals,
+    out: Path,
+    note: str,
+    reps: int,
+    seed: int,
+    svg: bool = False,
+    game_methods: Sequence[str] | None = None,
 ) -> IntervalOutputs:
-    """Every file of the report (see the module's doc) in ``out``."""
+    """Every file of the report (see the module's doc) in ``out``; ``game_methods`` as
+    :func:`write_figures` takes it."""
     return IntervalOutputs(
         tables=write_tables(found, out, reps, seed),
-        figures=write_figures(found, out, note, seed, svg),
+        figures=write_figures(found, out, note, seed, svg, game_methods),
     )

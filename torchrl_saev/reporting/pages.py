@@ -515,7 +515,8 @@ def regenerate_stats(data: PageData, write: bool = True) -> list[Path]:
     found, reps, seed = data.intervals, intervals.DEFAULT_REPS, intervals.DEFAULT_SEED
     if write:
         note = testing_protocol(data.paths)
-        interval_report.write_interval_report(found, out, note, reps, seed)
+        study = [plan.method for plan in STUDY_PLAN]  # one game's figure: the study's rows
+        interval_report.write_interval_report(found, out, note, reps, seed, game_methods=study)
         new = {name: (out / name).read_text() for name in interval_report.TABLES}
     else:
         with tempfile.TemporaryDirectory() as tmp:
