@@ -37,6 +37,14 @@ def _legend(ax: Axes, lines: int) -> None:
         ax.legend(loc="best", fontsize="small")
 
 
+def _line_panels(items: Sequence, games: Sequence[str]) -> tuple[Figure, np.ndarray, dict]:
+    """One panel per game of ``games`` for ``items`` (each with a ``game`` and a
+    ``method``), wide enough for the legend beside the busiest, and the methods' styles."""
+    most = max(sum(i.game == g for i in items) for g in games)
+    fig, axes = _panels(1, len(games), 9.5 if most > LEGEND_INSIDE_MAX else 6, 4.2)
+    return fig, axes, line_styles(i.method for i in items)
+
+
 def plot_iqm_curves(
     intervals: Intervals,
     methods: Sequence[str] | None = None,
@@ -55,9 +63,7 @@ def plot_iqm_curves(
     games = list(dict.fromkeys(s.game for s in scores))
     if not games:
         raise ValueError("plot_iqm_curves: none of the methods has a run")
-    styles = line_styles(s.method for s in scores)
-    most = max(sum(s.game == g for s in scores) for g in games)
-    fig, axes = _panels(1, len(games), 9.5 if most > LEGEND_INSIDE_MAX else 6, 4.2)
+    fig, axes, styles = _line_panels(scores, games)
     for ax, game in zip(axes[0], games, strict=True):
         for s in (s for s in scores if s.game == game):
             found = [intervals.estimate(game, s.method, t) for t in s.tests]
@@ -190,9 +196,7 @@ def plot_profiles(profiles: Sequence[Profile]) -> Figure:
     games = list(dict.fromkeys(p.game for p in profiles))
     if not games:
         raise ValueError("plot_profiles needs at least one profile")
-    styles = line_styles(p.method for p in profiles)
-    most = max(sum(p.game == g for p in profiles) for g in games)
-    fig, axes = _panels(1, len(games), 9.5 if most > LEGEND_INSIDE_MAX else 6, 4.2)
+    fig, axes, styles = _line_panels(profiles, games)
     for ax, game in zip(axes[0], games, strict=True):
         for p in (p for p in profiles if p.game == game):
             color, linestyle = styles[p.method]
