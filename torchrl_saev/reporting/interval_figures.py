@@ -45,6 +45,23 @@ def _line_panels(items: Sequence, games: Sequence[str]) -> tuple[Figure, np.ndar
     return fig, axes, line_styles(i.method for i in items)
 
 
+def _banded_line(
+    ax: Axes,
+    style: tuple,
+    x: np.ndarray,
+    y: np.ndarray,
+    low: np.ndarray,
+    high: np.ndarray,
+    label: str,
+    **line: object,
+) -> None:
+    """A line with its CI band in the method's ``(color, linestyle)``; a NaN band (one run)
+    draws nothing."""
+    color, linestyle = style
+    ax.plot(x, y, color=color, linestyle=linestyle, label=label, **line)
+    ax.fill_between(x, low, high, color=color, alpha=0.2)
+
+
 def plot_iqm_curves(
     intervals: Intervals,
     methods: Sequence[str] | None = None,
@@ -72,17 +89,10 @@ def plot_iqm_curves(
             iqm, low, high = (
                 np.array([getattr(e, k) for _, e in rows]) for k in ("iqm", "ci_low", "ci_high")
             )
-            color, linestyle = styles[s.method]
-            ax.plot(
-                steps,
-                iqm,
-                color=color,
-                linestyle=linestyle,
-                marker="o",
-                markersize=3,
-                label=f"{s.method} (n={len(s.seeds)})",
+            label = f"{s.method} (n={len(s.seeds)})"
+            _banded_line(
+                ax, styles[s.method], steps, iqm, low, high, label, marker="o", markersize=3
             )
-            ax.fill_between(steps, low, high, color=color, alpha=0.2)  # NaN (n=1): no band
         ax.set_title(game)
         ax.set_xlabel("training steps" + (f"\n{note}" if note else ""))
         ax.xaxis.set_major_formatter(FuncFormatter(lambda x, _: format_steps(x)))
@@ -199,15 +209,8 @@ def plot_profiles(profiles: Sequence[Profile]) -> Figure:
     fig, axes, styles = _line_panels(profiles, games)
     for ax, game in zip(axes[0], games, strict=True):
         for p in (p for p in profiles if p.game == game):
-            color, linestyle = styles[p.method]
-            ax.plot(
-                p.thresholds,
-                p.fraction,
-                color=color,
-                linestyle=linestyle,
-                label=f"{p.method} (n={p.n})",
-            )
-            ax.fill_between(p.thresholds, p.ci_low, p.ci_high, color=color, alpha=0.2)
+            label = f"{p.method} (n={p.n})"
+            _banded_line(ax, styles[p.method], p.thresholds, p.fraction, p.ci_low, p.ci_high, label)
         ax.set_title(f"{game}: score distribution at {profiles[0].step}")
         ax.set_xlabel("testing score")
         ax.set_ylabel("fraction of runs with score > x")

@@ -21,6 +21,7 @@ from __future__ import annotations
 
 import argparse
 import dataclasses
+import math
 import re
 import sys
 import tempfile
@@ -182,7 +183,7 @@ HEADLINE_ROWS = ("[SL]", "[SL+V]", "[SL+V+AE]")
 
 
 def _has_ci(e: Estimate) -> bool:
-    return e.ci_low == e.ci_low  # NaN (one seed) is not equal to itself
+    return not math.isnan(e.ci_low)  # one seed has no CI
 
 
 def _estimate(e: Estimate, digits: int = 1) -> str:
