@@ -184,6 +184,17 @@ def test_the_headline_states_every_claim_with_the_tables_numbers(data):
     quoted = f"`A3CTB+SIL`'s {float(base['iqm']):.1f} [{low:.1f}, {high:.1f}] (n={base['n']})"
     assert all(quoted in line for line in lines if line.startswith("- MsPacman"))
     assert lines[-1].count("against `") == 2  # the option against both baselines
+    option = lines[-1].split("**")[1].strip("`").split("=")[1]
+    label = next(m for g, m, _ in stats if g == "MsPacman" and "authors' code + KL" in m)
+    assert option == "sl_v_code_all_kl"
+    tests = [s for g, m, s in stats if (g, m) == ("MsPacman", label) and s not in ("0", "100k-1M")]
+    for against in ("A3CTB+SIL", "A3CTB+SIL, demos in D"):
+        low = [float(stats["MsPacman", label, s]["ci_low"]) for s in tests]
+        high = [float(stats["MsPacman", against, s]["ci_high"]) for s in tests]
+        above = sum(mine > theirs for mine, theirs in zip(low, high, strict=True))
+        said = f"`{against}`'s"
+        part = lines[-1].split(said)[1].split("P(improvement)")[0]
+        assert f"(at single tests: wholly above at {above} of {len(tests)} tests)" in part
 
 
 INTERVAL = re.compile(r"-?[\d,]+(?:\.\d+)? \[-?[\d,.]+, -?[\d,.]+\]")

@@ -220,7 +220,9 @@ def _claim(data: PageData, game: str, method: str, baselines: Sequence[str]) -> 
         better = data.intervals.improvement(game, method, baseline, window)
         where = against_baseline(mine, theirs)
         if _has_ci(mine) and _has_ci(theirs):
-            where += f", and so at {_tests_above(data, game, method, baseline, ci=True)} tests"
+            # the window's CIs say nothing of single tests: count those apart
+            per_test = _tests_above(data, game, method, baseline, ci=True)
+            where += f" (at single tests: wholly above at {per_test} tests)"
         chance = f"{better.probability:.2f}"
         if better.ci_low == better.ci_low:
             chance += f" [{better.ci_low:.2f}, {better.ci_high:.2f}]"
